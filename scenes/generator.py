@@ -5,7 +5,9 @@ units away, unit speeds, 1 s per object. The longest support chain among the obj
 identical categories never stack (footprints strictly shrink up a stack), so the longest chain
 among objects is the longest chain among the categories present. We pick a random H-chain of
 categories, add other categories in random order while the category chain stays <= H, then draw
-the remaining objects from the chosen categories.
+the remaining objects: each from the H-chain's categories with probability ``chain_fraction``,
+otherwise uniformly from all chosen categories. ``chain_fraction`` is calibrated against the
+paper's stack counts (``scripts/calibrate_generator.py``, docs/scenes.md); 0 is the uniform mix.
 """
 
 from __future__ import annotations
@@ -23,6 +25,8 @@ DEFAULT_TABLE_SIZE = (6.0, 6.0)
 # Inferred, not stated in the paper: in Table I, Random's stacks average ~3 units per hop, the mean
 # distance between uniform points in a ~6 unit square (0.52 * side). Documented in docs/scenes.md.
 WEIGHT_JITTER = 0.10
+DEFAULT_CHAIN_FRACTION = 0.5
+"""Calibrated: the exact optimum's mean N_g then matches the paper's best rows (BENCHMARKS.md)."""
 SPLIT_OFFSETS = {"train": 1_000_003, "test": 2_000_003, "val": 3_000_017}
 
 
@@ -68,6 +72,16 @@ def choose_categories(rng: np.random.Generator, height: int) -> list[str]:
     return [names[c] for c in chosen]
 
 
+def _draw_rest(rng: np.random.Generator, cats: list[str], height: int, count: int, chain_fraction: float) -> list[str]:
+    """Categories of the objects beyond the H-chain; ``chain_fraction`` = 0 is the uniform mix."""
+    uniform = rng.integers(0, len(cats), size=count)
+    if chain_fraction == 0.0:
+        return [cats[i] for i in uniform]
+    on_chain = rng.random(count) < chain_fraction
+    chain_pick = rng.integers(0, height, size=count)
+    return [cats[int(c) if on else int(u)] for u, c, on in zip(uniform, chain_pick, on_chain, strict=True)]
+
+
 def generate_scene(
     n_objects: int,
     max_height: int,
@@ -76,6 +90,7 @@ def generate_scene(
     table_size: tuple[float, float] = DEFAULT_TABLE_SIZE,
     params: SceneParams | None = None,
     name: str | None = None,
+    chain_fraction: float = DEFAULT_CHAIN_FRACTION,
 ) -> Scene:
     """One random scene with ``n_objects`` objects and longest support chain ``max_height``."""
     limit = max_catalogue_height()
@@ -83,10 +98,12 @@ def generate_scene(
         raise ValueError(f"max height must be in 1..{limit} for this catalogue, got {max_height}")
     if n_objects < max_height:
         raise ValueError(f"need at least max_height = {max_height} objects, got {n_objects}")
+    if not 0.0 <= chain_fraction <= 1.0:
+        raise ValueError(f"chain fraction must be in [0, 1], got {chain_fraction}")
     rng = np.random.default_rng(seed)
     cats = choose_categories(rng, max_height)
     chain_part = cats[:max_height]
-    drawn = chain_part + [cats[i] for i in rng.integers(0, len(cats), size=n_objects - max_height)]
+    drawn = chain_part + _draw_rest(rng, cats, max_height, n_objects - max_height, chain_fraction)
     order = rng.permutation(n_objects)
     drawn = [drawn[i] for i in order]
     xy = rng.uniform((0.0, 0.0), table_size, size=(n_objects, 2))
@@ -119,8 +136,16 @@ def dataset_seed(split: str, n_objects: int, max_height: int, index: int) -> int
     return SPLIT_OFFSETS[split] * 1000 + n_objects * 100_000_000 + max_height * 10_000_000 + index
 
 
-def dataset(split: str, n_objects: int, max_height: int, count: int, start: int = 0) -> Iterator[Scene]:
+def dataset(
+    split: str,
+    n_objects: int,
+    max_height: int,
+    count: int,
+    start: int = 0,
+    chain_fraction: float = DEFAULT_CHAIN_FRACTION,
+) -> Iterator[Scene]:
     """The reproducible dataset: scenes ``start .. start+count-1`` of a (split, n, H) setting."""
     for index in range(start, start + count):
         seed = dataset_seed(split, n_objects, max_height, index)
-        yield generate_scene(n_objects, max_height, seed, name=f"{split}_n{n_objects}_h{max_height}_{index:05d}")
+        yield generate_scene(n_objects, max_height, seed, name=f"{split}_n{n_objects}_h{max_height}_{index:05d}",
+                             chain_fraction=chain_fraction)

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from scenes.catalogue import CATALOGUE
-from scenes.generator import generate_scene
+from scenes.generator import DEFAULT_CHAIN_FRACTION, generate_scene
 from scenes.objects_geometry import body_spec
 from tamp.errors import TampInputError
 from tamp.scene import Scene, SceneObject, SceneParams
@@ -161,7 +161,15 @@ def scene_from_categories(categories: list[str] | tuple[str, ...], seed: int = 0
     return sim_layout(Scene(name, SceneParams(), tuple(objects)), seed)
 
 
-def generate_sim_scene(n_objects: int, max_height: int, seed: int, *, name: str | None = None) -> Scene:
+def generate_sim_scene(
+    n_objects: int,
+    max_height: int,
+    seed: int,
+    *,
+    name: str | None = None,
+    chain_fraction: float = DEFAULT_CHAIN_FRACTION,
+) -> Scene:
     """A generated scene (same categories and weights as ``generate_scene``) laid out for the simulator."""
-    base = generate_scene(n_objects, max_height, seed, name=name or f"sim_n{n_objects}_h{max_height}_s{seed}")
+    base = generate_scene(n_objects, max_height, seed, name=name or f"sim_n{n_objects}_h{max_height}_s{seed}",
+                          chain_fraction=chain_fraction)
     return sim_layout(base, seed)

@@ -33,6 +33,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--settings", nargs="+", default=["30x6", "40x7", "50x8"], help="NxH")
     ap.add_argument("--count", type=int, default=50)
     ap.add_argument("--split", default="test")
+    ap.add_argument("--chain-fraction", type=float, default=None, help="generator mix (default: the calibrated value)")
     ap.add_argument("--methods", nargs="+", default=["heuristic", "hrl", "exact"])
     ap.add_argument("--reference", default="exact")
     ap.add_argument("--exact-time-limit", type=float, default=10.0)
@@ -54,9 +55,10 @@ def main(argv: list[str] | None = None) -> int:
         except json.JSONDecodeError:
             options.setdefault(method, {})[key] = value
     report = {"command": " ".join(sys.argv), "settings": {}}
+    fraction = {} if args.chain_fraction is None else {"chain_fraction": args.chain_fraction}
     for setting in args.settings:
         n, h = (int(v) for v in setting.lower().split("x"))
-        problems = problems_for(args.split, n, h, args.count)
+        problems = problems_for(args.split, n, h, args.count, **fraction)
         rows: dict[str, dict[str, list[float]]] = {m: {"T": [], "N_g": [], "decision_s": []} for m in labels}
         for method in labels:
             solve_problem(problems[0], method_of[method], options=options.get(method))  # warm-up (loads checkpoints)

@@ -41,8 +41,8 @@ class SceneResult:
     optimal: bool | None
 
 
-def _run_scene(job: tuple[int, int, int, tuple[str, ...], dict[str, dict[str, Any]], int]) -> list[SceneResult]:
-    n, height, index, methods, options, threads = job
+def _run_scene(job: tuple[int, int, int, tuple[str, ...], dict[str, dict[str, Any]], int, float]) -> list[SceneResult]:
+    n, height, index, methods, options, threads, chain_fraction = job
     from scenes.generator import dataset_seed, generate_scene
     from tamp.grouping import GroupingProblem, solve_problem
     from tamp.relations import get_relations
@@ -53,7 +53,7 @@ def _run_scene(job: tuple[int, int, int, tuple[str, ...], dict[str, dict[str, An
         torch.set_num_threads(threads)
     except ImportError:
         pass
-    scene = generate_scene(n, height, dataset_seed("test", n, height, index))
+    scene = generate_scene(n, height, dataset_seed("test", n, height, index), chain_fraction=chain_fraction)
     problem = GroupingProblem(scene, get_relations(scene, "rules"))
     out = []
     for method in methods:
@@ -72,9 +72,13 @@ def run_bench(
     workers: int = 1,
     options: dict[str, dict[str, Any]] | None = None,
     progress: bool = True,
+    chain_fraction: float | None = None,
 ) -> list[SceneResult]:
     """Run every method on every scene of every setting; results in a fixed order."""
-    jobs = [(n, h, i, tuple(methods), options or {}, 1) for n in objects for h in heights for i in range(scenes)]
+    from scenes.generator import DEFAULT_CHAIN_FRACTION
+
+    fraction = DEFAULT_CHAIN_FRACTION if chain_fraction is None else chain_fraction
+    jobs = [(n, h, i, tuple(methods), options or {}, 1, fraction) for n in objects for h in heights for i in range(scenes)]
     results: list[SceneResult] = []
     from tqdm import tqdm
 
@@ -188,6 +192,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--scenes", type=int, default=1000, help="test scenes per setting (the paper uses 1000)")
     p.add_argument("--methods", nargs="+", default=list(DEFAULT_METHODS))
     p.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="worker processes")
+    p.add_argument("--chain-fraction", type=float, default=None,
+                   help="generator's share of objects drawn from the H-chain categories (default: the calibrated value)")
     p.add_argument("--exact-time-limit", type=float, default=10.0, help="seconds per scene for the exact solver")
     p.add_argument("--csv", default="bench_results.csv", help="summary CSV (written atomically)")
     p.add_argument("--json", dest="json_out", help="also write per-scene results as JSON")
@@ -207,13 +213,15 @@ def run_from_args(args: argparse.Namespace) -> int:
             raise TampInputError(f"--objects {n}: need at least --max-height ({max(args.max_height)}) objects")
     if args.scenes < 1:
         raise TampInputError(f"--scenes {args.scenes}: must be >= 1")
+    if args.chain_fraction is not None and not 0.0 <= args.chain_fraction <= 1.0:
+        raise TampInputError(f"--chain-fraction {args.chain_fraction}: must be in [0, 1]")
     usable = available_methods()
     for m in args.methods:
         if m not in METHOD_MODULES or m not in usable:
             raise TampInputError(f"--methods: unknown or unavailable method {m!r}; use some of {', '.join(usable)}")
     options = {"exact": {"time_limit_s": args.exact_time_limit}}
     results = run_bench(args.objects, args.max_height, args.scenes, args.methods, workers=max(1, args.workers),
-                        options=options, progress=not args.no_progress)
+                        options=options, progress=not args.no_progress, chain_fraction=args.chain_fraction)
     rows = summarise(results, args.methods)
     print(markdown_table(rows))
     if "exact" in args.methods:

@@ -39,3 +39,11 @@ def test_exact_time_summary_and_json_round_trip(tmp_path):
     assert load_results(str(path)) == results
     table = exact_time_summary(results)
     assert "| 9 | 4 | 3 |" in table and table.rstrip().endswith("| 100.0 |")
+
+
+def test_bench_chain_fraction_changes_the_scenes():
+    calibrated = run_bench([30], [6], 3, ["exact"], workers=1, progress=False)
+    uniform = run_bench([30], [6], 3, ["exact"], workers=1, progress=False, chain_fraction=0.0)
+    again = run_bench([30], [6], 3, ["exact"], workers=1, progress=False)
+    assert [r.plan_time_s for r in calibrated] == [r.plan_time_s for r in again]
+    assert [r.plan_time_s for r in calibrated] != [r.plan_time_s for r in uniform]

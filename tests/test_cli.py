@@ -31,6 +31,17 @@ def test_generate_relations_group_json(tmp_path, capsys):
     assert out.count("\n") == 1
 
 
+def test_chain_fraction_flag_reaches_the_generator(tmp_path, capsys):
+    from scenes.generator import generate_scene
+    from tamp.scene import load_scene
+
+    path = tmp_path / "chain.json"
+    argv = ["scene", "generate", "--objects", "20", "--max-height", "5", "--seed", "4", "--chain-fraction", "1", "-o"]
+    assert run(capsys, *argv, str(path))[0] == 0
+    assert load_scene(path) == generate_scene(20, 5, 4, chain_fraction=1.0)
+    assert load_scene(path) != generate_scene(20, 5, 4)
+
+
 def test_same_seed_same_scene_file(tmp_path, capsys):
     a, b = tmp_path / "a.json", tmp_path / "b.json"
     for path in (a, b):
@@ -47,6 +58,10 @@ def test_same_seed_same_scene_file(tmp_path, capsys):
         (["bench", "--scenes", "0"], "--scenes 0"),
         (["bench", "--methods", "nope", "--scenes", "1"], "unknown or unavailable method 'nope'"),
         (["scene", "generate", "--objects", "x", "--max-height", "5"], "invalid int value"),
+        (["scene", "generate", "--objects", "9", "--max-height", "4", "--chain-fraction", "1.5"], "--chain-fraction 1.5"),
+        (["scene", "dataset", "--objects", "9", "--max-height", "4", "--chain-fraction", "-0.1", "-o", "x.jsonl"],
+         "--chain-fraction -0.1"),
+        (["bench", "--scenes", "1", "--chain-fraction", "2"], "--chain-fraction 2"),
     ],
 )
 def test_bad_input_exits_2_with_one_line(argv, needle, capsys):

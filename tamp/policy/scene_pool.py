@@ -6,22 +6,31 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from scenes.generator import dataset
+from scenes.generator import DEFAULT_CHAIN_FRACTION, dataset
 from tamp.grouping.problem import GroupingProblem
 from tamp.relations import get_relations
 
 
-def problems_for(split: str, n: int, height: int, count: int, start: int = 0) -> list[GroupingProblem]:
+def problems_for(
+    split: str, n: int, height: int, count: int, start: int = 0, chain_fraction: float = DEFAULT_CHAIN_FRACTION
+) -> list[GroupingProblem]:
     """``count`` problems of one (split, n, H) setting with rule relations, arrays pre-computed."""
     out = []
-    for scene in dataset(split, n, height, count, start=start):
+    for scene in dataset(split, n, height, count, start=start, chain_fraction=chain_fraction):
         p = GroupingProblem(scene, get_relations(scene))
         _ = p.dag, p.distances, p.semantic_index
         out.append(p)
     return out
 
 
-def mixed_pool(split: str, size: int, n_range: Sequence[int], h_range: Sequence[int], seed: int) -> list[GroupingProblem]:
+def mixed_pool(
+    split: str,
+    size: int,
+    n_range: Sequence[int],
+    h_range: Sequence[int],
+    seed: int,
+    chain_fraction: float = DEFAULT_CHAIN_FRACTION,
+) -> list[GroupingProblem]:
     """``size`` problems with n and H drawn uniformly from the inclusive ranges (n >= H)."""
     rng = np.random.default_rng(seed)
     counters: dict[tuple[int, int], int] = {}
@@ -31,5 +40,5 @@ def mixed_pool(split: str, size: int, n_range: Sequence[int], h_range: Sequence[
         n = int(rng.integers(max(n_range[0], h), n_range[1] + 1))
         k = counters.get((n, h), 0)
         counters[(n, h)] = k + 1
-        pool.extend(problems_for(split, n, h, 1, start=k))
+        pool.extend(problems_for(split, n, h, 1, start=k, chain_fraction=chain_fraction))
     return pool

@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from scenes.generator import DEFAULT_CHAIN_FRACTION
 from tamp.atomic_write import write_json_atomic
 from tamp.errors import TampInputError
 from tamp.grouping.heuristic import greedy_groups
@@ -56,6 +57,7 @@ class TrainConfig:
     h_min: int = 4
     h_max: int = 8
     pool_size: int = 2000
+    chain_fraction: float = DEFAULT_CHAIN_FRACTION  # generator mix of the training and validation scenes
     eval_settings: tuple[tuple[int, int], ...] = ((15, 4), (30, 6), (50, 8))
     eval_scenes: int = 24
     eval_every: int = 50
@@ -76,6 +78,7 @@ class TrainConfig:
         d = dict(d)
         d["policy"] = PolicyConfig.from_dict(d["policy"])
         d["eval_settings"] = tuple(tuple(s) for s in d["eval_settings"])
+        d.setdefault("chain_fraction", 0.0)  # configs written before the field trained on the uniform mix
         return TrainConfig(**d)
 
     @property
@@ -123,8 +126,10 @@ class Trainer:
             self._init_weights(init_from)
         if resume:
             self._resume()
-        self.pool = mixed_pool("train", cfg.pool_size, (cfg.n_min, cfg.n_max), (cfg.h_min, cfg.h_max), cfg.seed)
-        self.eval_problems = [p for n, h in cfg.eval_settings for p in problems_for("val", n, h, cfg.eval_scenes)]
+        self.pool = mixed_pool("train", cfg.pool_size, (cfg.n_min, cfg.n_max), (cfg.h_min, cfg.h_max), cfg.seed,
+                               chain_fraction=cfg.chain_fraction)
+        self.eval_problems = [p for n, h in cfg.eval_settings
+                              for p in problems_for("val", n, h, cfg.eval_scenes, chain_fraction=cfg.chain_fraction)]
         self.eval_heuristic = float(heuristic_times(self.eval_problems).mean())
 
     @property

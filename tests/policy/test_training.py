@@ -70,3 +70,22 @@ def test_resume_with_another_config_is_refused(tmp_path):
     Trainer(tiny_config(stage2_steps=1), tmp_path, progress=False).run()
     with pytest.raises(TampInputError, match="another policy config"):
         Trainer(tiny_config(seed=5), tmp_path, resume=True, progress=False)
+
+
+def test_training_scenes_follow_the_configured_generator_mix(tmp_path):
+    from scenes.generator import dataset
+    from tamp.dag import longest_chain
+
+    uniform = Trainer(tiny_config(chain_fraction=0.0, pool_size=4), tmp_path / "u", progress=False)
+    chained = Trainer(tiny_config(chain_fraction=1.0, pool_size=4), tmp_path / "c", progress=False)
+    assert [p.scene for p in uniform.eval_problems] == list(dataset("val", 8, 3, 4, chain_fraction=0.0))
+    assert [p.scene for p in chained.eval_problems] == list(dataset("val", 8, 3, 4, chain_fraction=1.0))
+    for p in chained.pool:  # everything from the H chain: as many categories as the scene's height
+        assert len({o.category for o in p.scene.objects}) == longest_chain(p.support.astype(int))
+
+
+def test_configs_from_before_the_generator_mix_read_as_the_uniform_mix():
+    d = tiny_config().to_dict()
+    assert TrainConfig.from_dict(d) == tiny_config()
+    del d["chain_fraction"]
+    assert TrainConfig.from_dict(d).chain_fraction == 0.0
