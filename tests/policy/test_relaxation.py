@@ -41,3 +41,17 @@ def test_repair_rounds_keep_valid_support_chains():
     for rounds in (0, 1, 3):
         succ, _ = relaxed_successors(p, rounds)
         assert all(p.support[a, b] for c in chains(succ) for a, b in zip(c, c[1:], strict=False))
+
+
+def overweight(p, succ) -> int:
+    return sum(p.weights[c].sum() > p.params.W_max + 1e-9 for c in chains(succ))
+
+
+def test_more_repair_rounds_leave_fewer_chains_over_w_max_and_stop_when_none_is_left():
+    problems = [problem_of(50, 8, seed) for seed in range(8)]
+    counts = {r: sum(overweight(p, relaxed_successors(p, r)[0]) for p in problems) for r in (0, 3, 50)}
+    assert counts[0] > counts[3] >= counts[50]
+    for p in problems:
+        succ, _ = relaxed_successors(p, 50)
+        if overweight(p, succ) == 0:  # converged: further rounds change nothing
+            assert np.array_equal(succ, relaxed_successors(p, 500)[0])
