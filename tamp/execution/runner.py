@@ -49,12 +49,16 @@ def _check_slots(world, source: str) -> None:
 
 
 def plan_scene(scene: Scene, method: str, seed: int):
-    """Relations, GroupPlan and TaskPlan of a scene (the symbolic half of a run)."""
+    """Relations (restricted to what the hand can build), GroupPlan and TaskPlan: the symbolic half of a run."""
     from tamp.grouping import plan_groups
     from tamp.relations import get_relations
+    from tamp.relations.hand_reach import restrict_to_hand
     from tamp.task_plan import task_plan
 
-    rel = get_relations(scene)
+    rel, removed = restrict_to_hand(scene, get_relations(scene))
+    if removed:
+        pairs = ", ".join(f"{lo} > {up}" for lo, up in removed)
+        print(f"relations: {len(removed)} support edge(s) the hand cannot build left out: {pairs}", file=sys.stderr)
     plan = plan_groups(scene, rel, method, seed=seed)
     return plan, task_plan(scene, plan)
 

@@ -77,3 +77,15 @@ def test_generator_rejects_impossible_requests():
         generate_scene(3, 6, 0)
     with pytest.raises(ValueError, match="chain fraction"):
         generate_scene(30, 6, 0, chain_fraction=1.5)
+
+
+@pytest.mark.parametrize(("name", "n", "height", "seed"), [("demo_6", 6, 3, 5), ("demo_9", 9, 4, 1)])
+def test_builtin_scenes_are_what_docs_execution_md_says(name, n, height, seed):
+    from pathlib import Path
+
+    from scenes.layout_sim import generate_sim_scene
+    from tamp.scene import load_scene
+
+    path = Path(__file__).resolve().parents[2] / "scenes" / "builtin" / f"{name}.json"
+    shipped = load_scene(path)
+    assert generate_sim_scene(n, height, seed, chain_fraction=0.0, name=shipped.name) == shipped

@@ -1,0 +1,56 @@
+"""Support edges the Franka Hand can actually build: no putting a low object deep into a pot.
+
+The rule base says what can *rest* on what. Putting an object into a recessed supporter also
+needs the hand: its fingers hold the object just below its top and reach ``FINGER_REACH`` below
+the palm, and the palm (20 cm across) cannot go below the supporter's rim. So j can be placed in a
+recessed i only when j's top, resting inside i, ends within ``FINGER_REACH - PALM_MARGIN`` of i's
+rim. This drops, e.g., a salad plate, saucer or small bowl into a 14 cm pot (a cup or mug stays
+allowed); every plate-in-plate and bowl-in-bowl edge stays. ``tamp run`` applies it; the paper's
+abstract benchmarks (Tables I-III) use the rule base as is.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from robots.kinematics import TCP_Z
+from scenes.catalogue import CATALOGUE
+from scenes.objects import RestHeights
+from tamp.grasps import CHORD_DEPTH, FINGERTIP_BELOW_TCP
+from tamp.relations.model import Relations
+from tamp.scene import Scene
+
+FINGER_JOINT_Z = 0.0584  # m: the finger joints in the hand frame (robots/panda_mobile.urdf)
+FINGER_REACH = TCP_Z + FINGERTIP_BELOW_TCP - FINGER_JOINT_Z  # fingertips below the palm [m]
+PALM_MARGIN = 0.005  # m the palm keeps above a supporter's rim
+
+
+def hand_can_place(lower: str, upper: str, rest: RestHeights) -> bool:
+    """True unless ``upper`` would sit so deep inside a recessed ``lower`` that the palm hits its rim."""
+    low, up = CATALOGUE[lower], CATALOGUE[upper]
+    if low.top_surface != "recessed":
+        return True
+    palm = rest(lower, upper) + up.height - CHORD_DEPTH + FINGER_REACH
+    return bool(palm - PALM_MARGIN >= low.height)
+
+
+def restrict_to_hand(scene: Scene, relations: Relations) -> tuple[Relations, list[tuple[str, str]]]:
+    """``relations`` without the support edges the hand cannot build, and those edges (lower, upper).
+
+    Objects of categories outside the catalogue keep their edges (no geometry to judge them by).
+    """
+    s = relations.support_array().astype(np.int64)
+    removed: list[tuple[str, str]] = []
+    rest = RestHeights()
+    try:
+        for i, j in zip(*np.nonzero(s), strict=True):
+            lo, up = scene.objects[i], scene.objects[j]
+            if lo.category in CATALOGUE and up.category in CATALOGUE and not hand_can_place(lo.category, up.category, rest):
+                s[i, j] = 0
+                removed.append((lo.id, up.id))
+    finally:
+        rest.close()
+    if not removed:
+        return relations, removed
+    note = f"hand reach: removed {len(removed)} support edge(s) the hand cannot build (too deep in a container)"
+    return Relations.from_arrays(s, list(relations.semantic), relations.oracle, [*relations.notes, note]), removed
