@@ -24,7 +24,7 @@ from typing import Any
 from tamp.atomic_write import write_json_atomic, write_text_atomic
 from tamp.errors import TampInputError
 
-DEFAULT_METHODS = ("standard", "random", "heuristic", "aco", "exact")
+DEFAULT_METHODS = ("standard", "random", "heuristic", "aco", "exact", "hrl", "amrl", "capam")
 
 
 @dataclass(frozen=True)

@@ -47,3 +47,12 @@ def test_bench_chain_fraction_changes_the_scenes():
     again = run_bench([30], [6], 3, ["exact"], workers=1, progress=False)
     assert [r.plan_time_s for r in calibrated] == [r.plan_time_s for r in again]
     assert [r.plan_time_s for r in calibrated] != [r.plan_time_s for r in uniform]
+
+
+def test_bench_defaults_to_every_method_side_by_side(tmp_path, capsys):
+    out = tmp_path / "all.csv"
+    assert main(["bench", "--objects", "9", "--max-height", "4", "--scenes", "2", "--workers", "1",
+                 "--csv", str(out), "--no-progress"]) == 0
+    rows = list(csv.DictReader(out.open()))
+    assert [r["method"] for r in rows] == ["standard", "random", "heuristic", "aco", "exact", "hrl", "amrl", "capam"]
+    capsys.readouterr()
