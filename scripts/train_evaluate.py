@@ -22,6 +22,8 @@ import torch
 from tqdm import tqdm
 
 from tamp.atomic_write import write_json_atomic
+from tamp.commands.generator_options import add_chain_fraction_argument, chain_fraction_of
+from tamp.errors import TampInputError
 from tamp.grouping import solve_problem
 from tamp.policy.batch import make_batch
 from tamp.policy.learned_method import policy_for
@@ -33,7 +35,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--settings", nargs="+", default=["30x6", "40x7", "50x8"], help="NxH")
     ap.add_argument("--count", type=int, default=50)
     ap.add_argument("--split", default="test")
-    ap.add_argument("--chain-fraction", type=float, default=None, help="generator mix (default: the calibrated value)")
+    add_chain_fraction_argument(ap, "the test scenes' objects")
     ap.add_argument("--methods", nargs="+", default=["heuristic", "hrl", "exact"])
     ap.add_argument("--reference", default="exact")
     ap.add_argument("--exact-time-limit", type=float, default=10.0)
@@ -55,10 +57,14 @@ def main(argv: list[str] | None = None) -> int:
         except json.JSONDecodeError:
             options.setdefault(method, {})[key] = value
     report = {"command": " ".join(sys.argv), "settings": {}}
-    fraction = {} if args.chain_fraction is None else {"chain_fraction": args.chain_fraction}
+    try:
+        fraction = chain_fraction_of(args)
+    except TampInputError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     for setting in args.settings:
         n, h = (int(v) for v in setting.lower().split("x"))
-        problems = problems_for(args.split, n, h, args.count, **fraction)
+        problems = problems_for(args.split, n, h, args.count, chain_fraction=fraction)
         rows: dict[str, dict[str, list[float]]] = {m: {"T": [], "N_g": [], "decision_s": []} for m in labels}
         for method in labels:
             solve_problem(problems[0], method_of[method], options=options.get(method))  # warm-up (loads checkpoints)

@@ -22,6 +22,7 @@ from multiprocessing import get_context
 from typing import Any
 
 from tamp.atomic_write import write_json_atomic, write_text_atomic
+from tamp.commands.generator_options import add_chain_fraction_argument, chain_fraction_of
 from tamp.errors import TampInputError
 
 DEFAULT_METHODS = ("standard", "random", "heuristic", "aco", "exact", "hrl", "amrl", "capam")
@@ -192,8 +193,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--scenes", type=int, default=1000, help="test scenes per setting (the paper uses 1000)")
     p.add_argument("--methods", nargs="+", default=list(DEFAULT_METHODS))
     p.add_argument("--workers", type=int, default=os.cpu_count() or 1, help="worker processes")
-    p.add_argument("--chain-fraction", type=float, default=None,
-                   help="generator's share of objects drawn from the H-chain categories (default: the calibrated value)")
+    add_chain_fraction_argument(p, "each scene's objects beyond the chain")
     p.add_argument("--exact-time-limit", type=float, default=10.0, help="seconds per scene for the exact solver")
     p.add_argument("--csv", default="bench_results.csv", help="summary CSV (written atomically)")
     p.add_argument("--json", dest="json_out", help="also write per-scene results as JSON")
@@ -213,15 +213,14 @@ def run_from_args(args: argparse.Namespace) -> int:
             raise TampInputError(f"--objects {n}: need at least --max-height ({max(args.max_height)}) objects")
     if args.scenes < 1:
         raise TampInputError(f"--scenes {args.scenes}: must be >= 1")
-    if args.chain_fraction is not None and not 0.0 <= args.chain_fraction <= 1.0:
-        raise TampInputError(f"--chain-fraction {args.chain_fraction}: must be in [0, 1]")
+    fraction = chain_fraction_of(args)
     usable = available_methods()
     for m in args.methods:
         if m not in METHOD_MODULES or m not in usable:
             raise TampInputError(f"--methods: unknown or unavailable method {m!r}; use some of {', '.join(usable)}")
     options = {"exact": {"time_limit_s": args.exact_time_limit}}
     results = run_bench(args.objects, args.max_height, args.scenes, args.methods, workers=max(1, args.workers),
-                        options=options, progress=not args.no_progress, chain_fraction=args.chain_fraction)
+                        options=options, progress=not args.no_progress, chain_fraction=fraction)
     rows = summarise(results, args.methods)
     print(markdown_table(rows))
     if "exact" in args.methods:

@@ -7,6 +7,7 @@ import json
 import sys
 
 from tamp.atomic_write import write_text_atomic
+from tamp.commands.generator_options import add_chain_fraction_argument, chain_fraction_of
 from tamp.errors import TampInputError
 from tamp.scene import load_scene, save_scene, scene_to_dict
 
@@ -21,7 +22,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     gen.add_argument("--seed", type=int, default=0)
     gen.add_argument("--layout", choices=("abstract", "sim"), default="abstract",
                      help="abstract: the paper's unit tabletop; sim: metres on a real-size table for the simulator")
-    _fraction_argument(gen)
+    add_chain_fraction_argument(gen, "the objects beyond the chain")
     gen.add_argument("-o", "--output", help="scene file to write (stdout if omitted)")
     gen.set_defaults(func=_generate)
 
@@ -30,26 +31,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     ds.add_argument("--max-height", type=int, required=True)
     ds.add_argument("--split", choices=("train", "val", "test"), default="test")
     ds.add_argument("--count", type=int, default=1000)
-    _fraction_argument(ds)
+    add_chain_fraction_argument(ds, "the objects beyond the chain")
     ds.add_argument("-o", "--output", required=True, help="JSONL file, one scene per line")
     ds.set_defaults(func=_dataset)
 
     val = ssub.add_parser("validate", help="check a scene file and summarise it")
     val.add_argument("scene")
     val.set_defaults(func=_validate)
-
-
-def _fraction_argument(p: argparse.ArgumentParser) -> None:
-    from scenes.generator import DEFAULT_CHAIN_FRACTION
-
-    p.add_argument("--chain-fraction", type=float, default=DEFAULT_CHAIN_FRACTION,
-                   help="share of objects drawn from the H-chain's categories; 0 = uniform over the scene's "
-                        f"categories (default {DEFAULT_CHAIN_FRACTION}, calibrated: docs/scenes.md)")
-
-
-def _check_fraction(fraction: float) -> None:
-    if not 0.0 <= fraction <= 1.0:
-        raise TampInputError(f"--chain-fraction {fraction}: must be in [0, 1]")
 
 
 def _check_size(objects: int, height: int) -> None:
@@ -66,13 +54,13 @@ def _generate(args: argparse.Namespace) -> int:
     from scenes.generator import generate_scene
 
     _check_size(args.objects, args.max_height)
-    _check_fraction(args.chain_fraction)
+    fraction = chain_fraction_of(args)
     if args.layout == "sim":
         from scenes.layout_sim import generate_sim_scene
 
-        scene = generate_sim_scene(args.objects, args.max_height, args.seed, chain_fraction=args.chain_fraction)
+        scene = generate_sim_scene(args.objects, args.max_height, args.seed, chain_fraction=fraction)
     else:
-        scene = generate_scene(args.objects, args.max_height, args.seed, chain_fraction=args.chain_fraction)
+        scene = generate_scene(args.objects, args.max_height, args.seed, chain_fraction=fraction)
     if args.output:
         save_scene(scene, args.output)
     else:
@@ -86,10 +74,10 @@ def _dataset(args: argparse.Namespace) -> int:
     from scenes.generator import dataset
 
     _check_size(args.objects, args.max_height)
-    _check_fraction(args.chain_fraction)
+    fraction = chain_fraction_of(args)
     if args.count < 1:
         raise TampInputError(f"--count {args.count}: must be >= 1")
-    scenes = dataset(args.split, args.objects, args.max_height, args.count, chain_fraction=args.chain_fraction)
+    scenes = dataset(args.split, args.objects, args.max_height, args.count, chain_fraction=fraction)
     lines = [json.dumps(scene_to_dict(s)) for s in tqdm(scenes, total=args.count, desc="scenes", file=sys.stderr)]
     write_text_atomic(args.output, "\n".join(lines) + "\n")
     return 0

@@ -6,6 +6,7 @@ import argparse
 import json
 from pathlib import Path
 
+from tamp.commands.generator_options import add_chain_fraction_argument, chain_fraction_of
 from tamp.errors import TampInputError
 
 
@@ -30,8 +31,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--n-range", default="9,50", help="objects per training scene, inclusive")
     p.add_argument("--h-range", default="4,8", help="maximum stack heights, inclusive")
     p.add_argument("--pool-size", type=int, default=2000, help="training scenes (generator 'train' split)")
-    p.add_argument("--chain-fraction", type=float, default=None,
-                   help="generator mix of the training scenes (default: the calibrated value, docs/scenes.md)")
+    add_chain_fraction_argument(p, "the training and validation scenes' objects")
     p.add_argument("--eval-every", type=int, default=50)
     p.add_argument("--eval-scenes", type=int, default=24, help="per evaluation setting ('val' split)")
     p.add_argument("--max-minutes", type=float, default=0.0, help="stop after this much training time (0: none)")
@@ -64,8 +64,7 @@ def _run(args: argparse.Namespace) -> int:
     h_lo, h_hi = _pair(args.h_range, "--h-range")
     if h_hi > 8 or n_lo < h_lo:
         raise TampInputError("--h-range reaches at most 8 and --n-range must start at or above the smallest height")
-    if args.chain_fraction is not None and not 0.0 <= args.chain_fraction <= 1.0:
-        raise TampInputError(f"--chain-fraction {args.chain_fraction}: must be in [0, 1]")
+    fraction = chain_fraction_of(args)
     if args.samples < 2:
         raise TampInputError(f"--samples {args.samples}: the shared baseline needs at least 2 samples per scene")
     attn = args.attention_layers if args.attention_layers is not None else (3 if args.kind == "amrl" else 1)
@@ -94,7 +93,7 @@ def _run(args: argparse.Namespace) -> int:
         h_min=h_lo,
         h_max=h_hi,
         pool_size=args.pool_size,
-        **({} if args.chain_fraction is None else {"chain_fraction": args.chain_fraction}),
+        chain_fraction=fraction,
         eval_scenes=args.eval_scenes,
         eval_every=args.eval_every,
         checkpoint_every=args.eval_every,

@@ -13,15 +13,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from robots.kinematics import TCP_Z
+from robots.kinematics import FINGER_Z, TCP_Z
 from scenes.catalogue import CATALOGUE
 from scenes.objects import RestHeights
 from tamp.grasps import CHORD_DEPTH, FINGERTIP_BELOW_TCP
 from tamp.relations.model import Relations
 from tamp.scene import Scene
 
-FINGER_JOINT_Z = 0.0584  # m: the finger joints in the hand frame (robots/panda_mobile.urdf)
-FINGER_REACH = TCP_Z + FINGERTIP_BELOW_TCP - FINGER_JOINT_Z  # fingertips below the palm [m]
+FINGER_REACH = TCP_Z + FINGERTIP_BELOW_TCP - FINGER_Z  # fingertips below the palm (finger joints) [m]
 PALM_MARGIN = 0.005  # m the palm keeps above a supporter's rim
 
 
