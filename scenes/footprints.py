@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from scenes.catalogue import CATALOGUE
+from tamp.catalogue import CATALOGUE
 
 
 @dataclass(frozen=True)

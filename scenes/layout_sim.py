@@ -17,11 +17,11 @@ from typing import Any
 
 import numpy as np
 
-from scenes.catalogue import CATALOGUE
 from scenes.footprints import Rect, boxes_clear, gap_box, turned_box_extent
-from scenes.generator import DEFAULT_CHAIN_FRACTION, generate_scene
 from scenes.objects_geometry import body_spec
+from tamp.catalogue import CATALOGUE
 from tamp.errors import TampInputError
+from tamp.generator import DEFAULT_CHAIN_FRACTION, generate_scene
 from tamp.scene import Scene, SceneObject, SceneParams
 
 TABLE_HEIGHT = 0.72  # m, a dining-table / counter top

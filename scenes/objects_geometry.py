@@ -23,7 +23,7 @@ from typing import Literal
 
 import numpy as np
 
-from scenes.catalogue import CATALOGUE, Category
+from tamp.catalogue import CATALOGUE, Category
 
 PartKind = Literal["box", "cylinder"]
 SEGMENTS = 24  # wall segments per ring; a multiple of 4 keeps the x/y extents exact

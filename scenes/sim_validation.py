@@ -9,9 +9,9 @@ table and overlaps no other footprint (:mod:`scenes.footprints`, at the objects'
 
 from __future__ import annotations
 
-from scenes.catalogue import CATALOGUE
 from scenes.footprints import extent, footprint_parts, footprints_overlap, placed
 from scenes.world_static import Furniture, SimLayout, parse_sim_layout
+from tamp.catalogue import CATALOGUE
 from tamp.errors import TampInputError
 from tamp.scene import Scene
 

@@ -59,7 +59,7 @@ def support_tolerance(lower: str, upper: str) -> float:
     """How far (m) ``upper``'s centre may be from ``lower``'s while its contact area still lies on
     ``lower``: half the difference of ``lower``'s outline and ``upper``'s contact size, at least
     CENTRE_TOL (categories outside the catalogue: CENTRE_TOL)."""
-    from scenes.catalogue import CATALOGUE
+    from tamp.catalogue import CATALOGUE
 
     low, up = CATALOGUE.get(lower), CATALOGUE.get(upper)
     if low is None or up is None:

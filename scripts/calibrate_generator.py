@@ -37,7 +37,7 @@ STANDARD_S = {30: 443.0, 40: 593.0, 50: 743.0}
 def solve_one(job: tuple[float, int, int, int, float]) -> tuple[float, int, int, int, float, bool]:
     """Exact optimum of one validation scene: (fraction, n, H, N_g, T, proven optimal)."""
     fraction, n, height, index, time_limit = job
-    from scenes.generator import dataset
+    from tamp.generator import dataset
     from tamp.grouping import GroupingProblem, solve_problem
     from tamp.relations import get_relations
 

@@ -49,9 +49,9 @@ def _carry_world(categories, friction: float):
 
     from robots.ik import solve_ik
     from robots.kinematics import base_transform, rot_x, transform
-    from scenes.catalogue import CATALOGUE
     from scenes.layout_sim import scene_from_categories
     from scenes.world import World
+    from tamp.catalogue import CATALOGUE
 
     world = World(scene_from_categories(categories, 0, "carry_slip"))
     for ob in world.objects.values():

@@ -14,8 +14,8 @@ from tqdm import tqdm
 
 
 def main(argv: list[str] | None = None) -> int:
-    from scenes.catalogue import CATALOGUE
     from tamp.atomic_write import write_json_atomic
+    from tamp.catalogue import CATALOGUE
     from tamp.motion.planning import seed_planners
     from tamp.skills.coverage import allowed_edges, summary, sweep_alone, sweep_edge
 

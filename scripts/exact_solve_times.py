@@ -19,8 +19,8 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
-from scenes.generator import dataset
 from tamp.atomic_write import write_json_atomic
+from tamp.generator import dataset
 from tamp.grouping import GroupingProblem, solve_problem
 from tamp.grouping.bounds import lower_bounds
 from tamp.relations import get_relations

@@ -1,7 +1,7 @@
 """``tamp bench``: the paper's Tables I-III for any set of grouping methods, side by side.
 
 Each (n, H) setting draws the first ``--scenes`` scenes of the reproducible test split
-(scenes.generator.dataset), runs every method on every scene in worker processes, and reports the
+(tamp.generator.dataset), runs every method on every scene in worker processes, and reports the
 paper's columns (N_g, T_1, T_2) plus reduction vs Standard and gap to the exact optimum where the
 exact solver proved optimality on that scene.
 """
@@ -44,7 +44,7 @@ class SceneResult:
 
 def _run_scene(job: tuple[int, int, int, tuple[str, ...], dict[str, dict[str, Any]], int, float]) -> list[SceneResult]:
     n, height, index, methods, options, threads, chain_fraction = job
-    from scenes.generator import dataset_seed, generate_scene
+    from tamp.generator import dataset_seed, generate_scene
     from tamp.grouping import GroupingProblem, solve_problem
     from tamp.relations import get_relations
 
@@ -76,7 +76,7 @@ def run_bench(
     chain_fraction: float | None = None,
 ) -> list[SceneResult]:
     """Run every method on every scene of every setting; results in a fixed order."""
-    from scenes.generator import DEFAULT_CHAIN_FRACTION
+    from tamp.generator import DEFAULT_CHAIN_FRACTION
 
     fraction = DEFAULT_CHAIN_FRACTION if chain_fraction is None else chain_fraction
     jobs = [(n, h, i, tuple(methods), options or {}, 1, fraction) for n in objects for h in heights for i in range(scenes)]
@@ -206,7 +206,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run_from_args(args: argparse.Namespace) -> int:
-    from scenes.generator import max_catalogue_height
+    from tamp.catalogue import max_catalogue_height
     from tamp.grouping import METHOD_MODULES, available_methods
 
     limit = max_catalogue_height()

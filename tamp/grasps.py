@@ -30,8 +30,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from robots.kinematics import rot_z, transform
-from scenes.catalogue import CATALOGUE
 from scenes.objects_geometry import body_spec
+from tamp.catalogue import CATALOGUE
 
 PLACE_CLEARANCE = 0.001  # m above contact when placing (settles best, shared/facts.md)
 FINGER_CLEARANCE = 0.015  # m between each finger and the object while opening/approaching

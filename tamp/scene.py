@@ -16,8 +16,8 @@ from typing import Any
 
 import numpy as np
 
-from scenes.catalogue import CATALOGUE
 from tamp.atomic_write import write_json_atomic
+from tamp.catalogue import CATALOGUE
 from tamp.checks import finite_number
 from tamp.dag import find_cycle
 from tamp.errors import TampInputError

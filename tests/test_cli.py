@@ -32,7 +32,7 @@ def test_generate_relations_group_json(tmp_path, capsys):
 
 
 def test_chain_fraction_flag_reaches_the_generator(tmp_path, capsys):
-    from scenes.generator import generate_scene
+    from tamp.generator import generate_scene
     from tamp.scene import load_scene
 
     path = tmp_path / "chain.json"

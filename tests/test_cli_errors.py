@@ -18,7 +18,7 @@ from tamp.scene import save_scene
 def files(tmp_path_factory):
     """A scene, a sim scene, an existing plain file and a directory, shared by the table's cases."""
     root = tmp_path_factory.mktemp("cli_errors")
-    from scenes.generator import generate_scene
+    from tamp.generator import generate_scene
 
     paths = {
         "scene": str(save_scene(generate_scene(9, 4, 1), root / "scene.json")),

@@ -15,8 +15,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from scenes.generator import generate_scene
 from scenes.layout_sim import generate_sim_scene
+from tamp.generator import generate_scene
 from tamp.scene import scene_to_dict
 
 ABSTRACT = scene_to_dict(generate_scene(6, 3, 4))

@@ -2,7 +2,7 @@
 
 import pytest
 
-from scenes.generator import generate_scene
+from tamp.generator import generate_scene
 from tamp.grouping import plan_groups
 from tamp.relations import get_relations
 from tamp.task_plan import TaskPlan, task_plan

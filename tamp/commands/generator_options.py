@@ -17,7 +17,7 @@ def add_chain_fraction_argument(p: argparse.ArgumentParser, what: str) -> None:
 def chain_fraction_of(args: argparse.Namespace) -> float:
     """The ``--chain-fraction`` value, or the generator's default; exit 2 outside [0, 1]."""
     if args.chain_fraction is None:
-        from scenes.generator import DEFAULT_CHAIN_FRACTION
+        from tamp.generator import DEFAULT_CHAIN_FRACTION
 
         return DEFAULT_CHAIN_FRACTION
     if not 0.0 <= args.chain_fraction <= 1.0:

@@ -46,7 +46,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def _check_size(objects: int, height: int) -> None:
-    from scenes.generator import max_catalogue_height
+    from tamp.catalogue import max_catalogue_height
 
     limit = max_catalogue_height()
     if not 1 <= height <= limit:
@@ -56,7 +56,7 @@ def _check_size(objects: int, height: int) -> None:
 
 
 def _generate(args: argparse.Namespace) -> int:
-    from scenes.generator import generate_scene
+    from tamp.generator import generate_scene
 
     _check_size(args.objects, args.max_height)
     fraction = chain_fraction_of(args)
@@ -79,7 +79,7 @@ def _generate(args: argparse.Namespace) -> int:
 def _dataset(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
-    from scenes.generator import dataset
+    from tamp.generator import dataset
 
     _check_size(args.objects, args.max_height)
     fraction = chain_fraction_of(args)

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from scenes.catalogue import CATALOGUE
+from tamp.catalogue import CATALOGUE
 from tamp.execution.checks import rest_record, rider_poses, stack_intact_records
 from tamp.execution.motion_steps import ExecutionError, StepRunner
 from tamp.execution.report import CheckRecord

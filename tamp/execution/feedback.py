@@ -52,7 +52,7 @@ class FeedbackLoop:
     def __init__(self, scene, relations, method: str, seed: int, executor: ActionExecutor, progress=None):
         self.scene, self.relations, self.method, self.seed = scene, relations, method, seed
         self.ex, self.world, self.steps = executor, executor.world, executor.steps
-        from scenes.catalogue import CATALOGUE
+        from tamp.catalogue import CATALOGUE
 
         w = executor.world
         sizes = {o: CATALOGUE[w.category(o)].footprint for o in w.objects if w.category(o) in CATALOGUE}

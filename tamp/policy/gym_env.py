@@ -19,7 +19,7 @@ import numpy as np
 import torch
 from gymnasium import spaces
 
-from scenes.generator import generate_scene
+from tamp.generator import generate_scene
 from tamp.grouping.problem import GroupingProblem
 from tamp.policy.batch import make_batch
 from tamp.policy.stacking_env import StackingEnv

@@ -1,4 +1,4 @@
-"""Training and evaluation scene pools from the reproducible generator (scenes.generator.dataset)."""
+"""Training and evaluation scene pools from the reproducible generator (tamp.generator.dataset)."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from scenes.generator import DEFAULT_CHAIN_FRACTION, dataset
+from tamp.generator import DEFAULT_CHAIN_FRACTION, dataset
 from tamp.grouping.problem import GroupingProblem
 from tamp.relations import get_relations
 

@@ -26,9 +26,9 @@ from typing import Any
 import numpy as np
 import torch
 
-from scenes.generator import DEFAULT_CHAIN_FRACTION
 from tamp.atomic_write import write_json_atomic
 from tamp.errors import TampInputError
+from tamp.generator import DEFAULT_CHAIN_FRACTION
 from tamp.grouping.heuristic import greedy_groups
 from tamp.grouping.problem import GroupingProblem
 from tamp.policy.batch import make_batch

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from scenes.catalogue import CATALOGUE
+from tamp.catalogue import CATALOGUE
 from tamp.errors import TampInputError
 from tamp.relations.model import Relations
 from tamp.scene import Scene

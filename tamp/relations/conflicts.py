@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from scenes.catalogue import CATALOGUE
+from tamp.catalogue import CATALOGUE
 from tamp.dag import find_cycle
 
 LABELS: tuple[str, ...] = ("above", "below")

@@ -14,8 +14,8 @@ from __future__ import annotations
 import numpy as np
 
 from robots.kinematics import FINGER_Z, TCP_Z
-from scenes.catalogue import CATALOGUE
 from scenes.objects import RestHeights
+from tamp.catalogue import CATALOGUE
 from tamp.grasps import CHORD_DEPTH, FINGERTIP_BELOW_TCP
 from tamp.relations.model import Relations
 from tamp.scene import Scene

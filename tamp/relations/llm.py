@@ -29,8 +29,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from scenes.catalogue import CATALOGUE
 from tamp.atomic_write import write_json_atomic
+from tamp.catalogue import CATALOGUE
 from tamp.errors import TampInputError
 from tamp.relations.conflicts import LABELS, repair_relations
 from tamp.relations.model import Relations

@@ -5,8 +5,7 @@
 
 from __future__ import annotations
 
-from scenes.catalogue import CATALOGUE
-from tamp.relations.rules import category_supports
+from tamp.catalogue import CATALOGUE, category_supports
 
 HEADER = (
     "| category | shape | size x × y × z [m] | footprint [m] | base [m] | mass [kg] | rigid | top surface "

@@ -1,39 +1,16 @@
-"""The offline rule base: support and semantic relations from catalogue attributes.
+"""The offline rule base: support and semantic relations of a scene from catalogue attributes.
 
-Object i can carry object j directly on top when all of these hold (docs/relations.md):
-
-1. i is rigid and its top surface is not ``none`` (flexible towels and sponges, knobbed lids
-   carry nothing: the paper says flexible objects have no supporting property);
-2. j is strictly smaller: footprint(j) < footprint(i), which makes S acyclic and one-directional;
-3. j fits: base(j) <= top_size(i) (a flat top's usable edge, a recessed top's inner well);
-   a ``rim`` top (cup, mug) carries only a lid whose base is within 80-105 % of the rim;
-4. j's weight <= load_capacity(i).
+Object i can carry object j when their categories satisfy the support rules of
+:func:`tamp.catalogue.category_supports` (docs/relations.md), with j's weight from the scene.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from scenes.catalogue import CATALOGUE, SEMANTIC_CATEGORY_PAIRS, Category
+from tamp.catalogue import CATALOGUE, SEMANTIC_CATEGORY_PAIRS, category_supports
 from tamp.relations.model import Relations
 from tamp.scene import Scene
-
-RIM_FIT = (0.80, 1.05)
-
-
-def category_supports(lower: Category, upper: Category, upper_weight: float | None = None) -> bool:
-    """True when ``upper`` can rest directly on ``lower`` by the four rules above."""
-    if not lower.rigid or lower.top_surface == "none":
-        return False
-    if not upper.footprint < lower.footprint:
-        return False
-    weight = upper.mass if upper_weight is None else upper_weight
-    if weight > lower.load_capacity:
-        return False
-    if lower.top_surface == "rim":
-        lo, hi = RIM_FIT
-        return upper.shape == "lid" and lo * lower.top_size <= upper.base <= hi * lower.top_size
-    return upper.base <= lower.top_size
 
 
 def support_matrix(scene: Scene) -> np.ndarray:

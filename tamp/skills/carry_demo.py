@@ -24,10 +24,10 @@ class CarryResult:
 
 def carry_demo(distance: float = 7.0, height: int = 6) -> CarryResult:
     """Stack the first ``height`` objects of the tallest chain, pick the stack, drive it ``distance`` m."""
-    from scenes.catalogue import CATALOGUE
     from scenes.layout_sim import sim_layout
     from scenes.world import World
     from scenes.world_physics import settle
+    from tamp.catalogue import CATALOGUE
     from tamp.execution.checks import rider_poses, stack_intact_records
     from tamp.execution.motion_steps import StepRunner
     from tamp.grasps import place_on_object

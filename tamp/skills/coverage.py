@@ -116,8 +116,8 @@ def sweep_edge(lower: str, upper: str, yaws: int = 2, progress=None) -> list[Cas
 
 def allowed_edges() -> list[tuple[str, str]]:
     """Every (lower, upper) category pair the rules allow and the hand can build."""
-    from scenes.catalogue import CATALOGUE
     from scenes.layout_sim import scene_from_categories
+    from tamp.catalogue import CATALOGUE
     from tamp.relations import get_relations
     from tamp.relations.hand_reach import restrict_to_hand
 

@@ -72,7 +72,7 @@ def test_bad_input_is_one_error_line_before_any_work(tmp_path, cli):
 
 
 def test_abstract_scene_and_used_folder_are_refused(tmp_path, cli):
-    from scenes.generator import generate_scene
+    from tamp.generator import generate_scene
     from tamp.scene import save_scene
 
     abstract = save_scene(generate_scene(3, 2, 1), tmp_path / "abstract.json")

@@ -50,7 +50,7 @@ def test_ray_local_cluster_gives_identical_results_and_cancels_a_timed_out_task(
 
 
 def test_a_raising_and_a_timed_out_task_are_recorded_and_the_rest_finish(tiny_scenes, tmp_path):
-    from scenes.generator import generate_scene
+    from tamp.generator import generate_scene
     from tamp.scene import scene_to_dict
 
     settings = RunSettings(timeout_s=600.0)

@@ -44,7 +44,7 @@ def test_blocked_slot_is_answered_with_another_slot(tmp_path, capsys):
 
 
 def test_bad_input_exits_2_with_one_line(tmp_path, capsys):
-    from scenes.generator import generate_scene
+    from tamp.generator import generate_scene
 
     abstract = tmp_path / "abstract.json"
     save_scene(generate_scene(3, 2, 0), abstract)

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from scenes.generator import generate_scene
+from tamp.generator import generate_scene
 from tamp.grouping.problem import GroupingProblem
 from tamp.relations import get_relations
 

@@ -5,7 +5,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from scenes.generator import generate_scene
+from tamp.generator import generate_scene
 from tamp.grouping import GroupingProblem, solve_problem
 from tamp.grouping.bounds import (
     arc_model,

@@ -9,8 +9,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from scenes.generator import generate_scene
 from tamp.errors import TampInputError
+from tamp.generator import generate_scene
 from tamp.grouping import GroupingProblem, check_groups, solve_problem
 from tamp.grouping.bounds import arc_model
 from tamp.grouping.plan import InvalidPlanError

@@ -5,7 +5,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from scenes.generator import generate_scene
+from tamp.generator import generate_scene
 from tamp.grouping import GroupingProblem, check_groups, plan_groups, solve_problem
 from tamp.grouping.plan import InvalidPlanError
 from tamp.relations import get_relations

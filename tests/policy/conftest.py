@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 import torch
 
-from scenes.generator import generate_scene
+from tamp.generator import generate_scene
 from tamp.grouping.problem import GroupingProblem
 from tamp.policy.config import PolicyConfig
 from tamp.policy.model import GroupingPolicy

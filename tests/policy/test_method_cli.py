@@ -6,8 +6,8 @@ import json
 
 import pytest
 
-from scenes.generator import generate_scene
 from tamp.cli import main
+from tamp.generator import generate_scene
 from tamp.grouping import plan_groups
 from tamp.policy.learned_method import default_checkpoint
 from tamp.relations import get_relations

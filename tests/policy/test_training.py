@@ -73,8 +73,8 @@ def test_resume_with_another_config_is_refused(tmp_path):
 
 
 def test_training_scenes_follow_the_configured_generator_mix(tmp_path):
-    from scenes.generator import dataset
     from tamp.dag import longest_chain
+    from tamp.generator import dataset
 
     uniform = Trainer(tiny_config(chain_fraction=0.0, pool_size=4), tmp_path / "u", progress=False)
     chained = Trainer(tiny_config(chain_fraction=1.0, pool_size=4), tmp_path / "c", progress=False)

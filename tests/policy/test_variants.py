@@ -86,7 +86,7 @@ def test_train_paper_flag_writes_a_paper_faithful_config(tmp_path):
 
 
 def test_relax_hrl_keeps_the_faster_of_relax_and_hrl_hint_with_relax_bound():
-    from scenes.generator import dataset
+    from tamp.generator import dataset
     from tamp.grouping import GroupingProblem
     from tamp.relations import get_relations
 

@@ -1,30 +1,11 @@
-"""The rule base: physically sensible supports, acyclic S, flexible objects carry nothing."""
+"""The rule base on scenes: weights from the scene, acyclic S, the docs' table is the code's."""
 
 import numpy as np
 
-from scenes.catalogue import CATALOGUE
-from scenes.generator import generate_scene
 from tamp.dag import find_cycle
+from tamp.generator import generate_scene
 from tamp.relations import get_relations
-from tamp.relations.rules import category_supports
 from tamp.scene import scene_from_dict
-
-
-def test_flexible_objects_support_nothing():
-    for name in ("towel", "sponge"):
-        assert not CATALOGUE[name].rigid
-        assert not any(category_supports(CATALOGUE[name], other) for other in CATALOGUE.values())
-
-
-def test_expected_pairs():
-    c = CATALOGUE
-    assert category_supports(c["plate"], c["bowl"])
-    assert category_supports(c["bowl"], c["cup"])
-    assert category_supports(c["cup"], c["lid"])
-    assert not category_supports(c["bowl"], c["plate"])  # bigger on smaller
-    assert not category_supports(c["cup"], c["small_bowl"])  # a rim carries only a lid
-    assert not category_supports(c["plate"], c["plate"])  # same size never stacks
-    assert not category_supports(c["lid"], c["sponge"])
 
 
 def test_weight_over_load_capacity_blocks_support():

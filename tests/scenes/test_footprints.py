@@ -7,7 +7,6 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from scenes.catalogue import CATALOGUE
 from scenes.footprints import (
     Circle,
     Rect,
@@ -22,6 +21,7 @@ from scenes.footprints import (
 from scenes.layout_sim import footprint_box, generate_sim_scene, scene_from_categories
 from scenes.sim_validation import check_footprints, validate_sim_scene
 from scenes.world_static import parse_sim_layout
+from tamp.catalogue import CATALOGUE
 from tamp.errors import TampInputError
 
 

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from scenes.catalogue import CATALOGUE
+from tamp.catalogue import CATALOGUE
 from tamp.execution.motion_steps import StepRunner
 from tamp.grasps import grasps_for, place_on_object, stack_poses
 from tamp.skills import Command, MotionPlanner, pick

@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from scenes.generator import generate_scene
 from scenes.layout_sim import footprint_box, generate_sim_scene, sim_layout
 from tamp.errors import TampInputError
+from tamp.generator import generate_scene
 from tamp.scene import load_scene, save_scene, scene_to_dict
 
 

@@ -4,9 +4,9 @@ import numpy as np
 import pybullet as pb
 import pytest
 
-from scenes.catalogue import CATALOGUE
 from scenes.objects import object_pose, rest_height, spawn_object
 from scenes.objects_geometry import body_spec
+from tamp.catalogue import CATALOGUE
 
 
 @pytest.fixture(scope="module")

@@ -5,11 +5,10 @@ move at the configured limits (and slides when the acceleration is far beyond th
 import numpy as np
 import pytest
 
-from scenes.catalogue import CATALOGUE
 from scenes.world_physics import check_rest, settle
+from tamp.catalogue import CATALOGUE, category_supports
 from tamp.grasps import place_on_object
 from tamp.motion.limits import JointLimits
-from tamp.relations.rules import category_supports
 
 from .conftest import CHAIN, sim_scene
 

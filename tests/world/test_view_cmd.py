@@ -6,11 +6,11 @@ import imageio.v3 as iio
 import numpy as np
 import pytest
 
-from scenes.generator import generate_scene
 from scenes.layout_sim import generate_sim_scene
 from scenes.world_static import CABINET_COLOR, TABLE_COLOR
 from tamp.commands import view_cmd
 from tamp.errors import TampInputError
+from tamp.generator import generate_scene
 from tamp.scene import save_scene
 
 

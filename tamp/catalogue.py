@@ -1,8 +1,18 @@
-"""The object catalogue: everyday tableware with real-world sizes, masses and support attributes.
+"""The object catalogue (everyday tableware with real-world sizes, masses and support attributes)
+and its support rules: the one home of both, below the scenes, the relations and the generator.
 
 Sizes are metres, masses kilograms. ``base`` is the size of the contact patch that must fit on a
-supporter's top surface; ``footprint`` is the largest horizontal extent. The support rules in
-``tamp.relations.rules`` read only these attributes (see ``docs/relations.md``).
+supporter's top surface; ``footprint`` is the largest horizontal extent. Pure data and numpy: no
+simulator is reachable from here (tests/test_layering.py).
+
+Category i can carry category j directly on top when all of these hold (docs/relations.md):
+
+1. i is rigid and its top surface is not ``none`` (flexible towels and sponges, knobbed lids
+   carry nothing: the paper says flexible objects have no supporting property);
+2. j is strictly smaller: footprint(j) < footprint(i), which makes S acyclic and one-directional;
+3. j fits: base(j) <= top_size(i) (a flat top's usable edge, a recessed top's inner well);
+   a ``rim`` top (cup, mug) carries only a lid whose base is within 80-105 % of the rim;
+4. j's weight <= load_capacity(i).
 """
 
 from __future__ import annotations
@@ -10,6 +20,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 from types import MappingProxyType
 from typing import Literal
+
+import numpy as np
+
+from tamp.dag import longest_chain
 
 TopSurface = Literal["flat", "recessed", "rim", "none"]
 Shape = Literal["box", "disc", "bowl", "cup", "lid", "pot"]
@@ -79,3 +93,32 @@ def category(name: str) -> Category:
     except KeyError:
         known = ", ".join(sorted(CATALOGUE))
         raise KeyError(f"unknown category {name!r}; known categories: {known}") from None
+
+
+RIM_FIT = (0.80, 1.05)
+
+
+def category_supports(lower: Category, upper: Category, upper_weight: float | None = None) -> bool:
+    """True when ``upper`` can rest directly on ``lower`` by the four rules above."""
+    if not lower.rigid or lower.top_surface == "none":
+        return False
+    if not upper.footprint < lower.footprint:
+        return False
+    weight = upper.mass if upper_weight is None else upper_weight
+    if weight > lower.load_capacity:
+        return False
+    if lower.top_surface == "rim":
+        lo, hi = RIM_FIT
+        return upper.shape == "lid" and lo * lower.top_size <= upper.base <= hi * lower.top_size
+    return upper.base <= lower.top_size
+
+
+def category_support_matrix(names: list[str]) -> np.ndarray:
+    """Category-level S (nominal masses) for the named categories."""
+    cats = [CATALOGUE[n] for n in names]
+    return np.array([[int(a is not b and category_supports(a, b)) for b in cats] for a in cats], dtype=np.int64)
+
+
+def max_catalogue_height() -> int:
+    """Longest support chain the catalogue allows."""
+    return longest_chain(category_support_matrix(sorted(CATALOGUE)))

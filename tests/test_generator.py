@@ -2,20 +2,15 @@
 
 import pytest
 
-from scenes.generator import (
+from tamp.dag import longest_chain
+from tamp.generator import (
     DEFAULT_CHAIN_FRACTION,
     dataset,
     dataset_seed,
     generate_scene,
-    max_catalogue_height,
 )
-from tamp.dag import longest_chain
 from tamp.relations.rules import support_matrix
 from tamp.scene import scene_from_dict, scene_to_dict
-
-
-def test_catalogue_reaches_the_papers_heights():
-    assert max_catalogue_height() >= 8
 
 
 @pytest.mark.parametrize("fraction", [0.0, DEFAULT_CHAIN_FRACTION, 1.0])
@@ -77,16 +72,3 @@ def test_generator_rejects_impossible_requests():
         generate_scene(3, 6, 0)
     with pytest.raises(ValueError, match="chain fraction"):
         generate_scene(30, 6, 0, chain_fraction=1.5)
-
-
-@pytest.mark.parametrize(("name", "n", "height", "seed"), [("demo_6", 6, 3, 5), ("demo_9", 9, 4, 1)])
-def test_builtin_scenes_are_what_docs_execution_md_says(name, n, height, seed):
-    from pathlib import Path
-
-    from scenes.layout_sim import generate_sim_scene
-    from tamp.scene import load_scene
-
-    path = Path(__file__).resolve().parents[2] / "scenes" / "builtin" / f"{name}.json"
-    shipped = load_scene(path)
-    # the built-in scenes predate random yaws: they are the yaw-0 layout of their seed
-    assert generate_sim_scene(n, height, seed, chain_fraction=0.0, name=shipped.name, yaw="zero") == shipped

@@ -16,9 +16,8 @@ from collections.abc import Iterator
 
 import numpy as np
 
-from scenes.catalogue import CATALOGUE
+from tamp.catalogue import CATALOGUE, category_support_matrix, max_catalogue_height
 from tamp.dag import longest_chain
-from tamp.relations.rules import category_supports
 from tamp.scene import Scene, SceneObject, SceneParams
 
 DEFAULT_TABLE_SIZE = (6.0, 6.0)
@@ -28,17 +27,6 @@ WEIGHT_JITTER = 0.10
 DEFAULT_CHAIN_FRACTION = 0.5
 """Calibrated: the exact optimum's mean N_g then matches the paper's best rows (BENCHMARKS.md)."""
 SPLIT_OFFSETS = {"train": 1_000_003, "test": 2_000_003, "val": 3_000_017}
-
-
-def category_support_matrix(names: list[str]) -> np.ndarray:
-    """Category-level S (nominal masses) for the named categories."""
-    cats = [CATALOGUE[n] for n in names]
-    return np.array([[int(a is not b and category_supports(a, b)) for b in cats] for a in cats], dtype=np.int64)
-
-
-def max_catalogue_height() -> int:
-    """Longest support chain the catalogue allows."""
-    return longest_chain(category_support_matrix(sorted(CATALOGUE)))
 
 
 def _random_chain(rng: np.random.Generator, names: list[str], s: np.ndarray, height: int) -> list[int]:
