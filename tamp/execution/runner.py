@@ -55,9 +55,9 @@ def plan_scene(scene: Scene, method: str, seed: int):
 
 
 def _plan_with_relations(scene: Scene, method: str, seed: int):
+    from tamp.execution.hand_reach import restrict_to_hand
     from tamp.grouping import plan_groups
     from tamp.relations import get_relations
-    from tamp.relations.hand_reach import restrict_to_hand
     from tamp.task_plan import task_plan
 
     rel, removed = restrict_to_hand(scene, get_relations(scene))

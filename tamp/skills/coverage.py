@@ -118,8 +118,8 @@ def allowed_edges() -> list[tuple[str, str]]:
     """Every (lower, upper) category pair the rules allow and the hand can build."""
     from scenes.layout_sim import scene_from_categories
     from tamp.catalogue import CATALOGUE
+    from tamp.execution.hand_reach import restrict_to_hand
     from tamp.relations import get_relations
-    from tamp.relations.hand_reach import restrict_to_hand
 
     cats = sorted(CATALOGUE)
     scene = scene_from_categories(cats, 0, "edges")

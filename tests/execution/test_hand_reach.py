@@ -5,8 +5,8 @@ import pytest
 
 from scenes.layout_sim import scene_from_categories
 from scenes.objects import RestHeights
+from tamp.execution.hand_reach import hand_can_place, restrict_to_hand
 from tamp.relations import get_relations
-from tamp.relations.hand_reach import hand_can_place, restrict_to_hand
 from tamp.scene import scene_from_dict
 
 
