@@ -1,0 +1,56 @@
+"""Symbolic code never imports the physics world: a fresh interpreter that imports every module of
+the symbolic layers (catalogue, scene, generator, relations, DAG, grouping, policy, task plan) holds
+no simulator, robot, scenes, motion, skills or execution module afterwards."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+SYMBOLIC_PACKAGES = ("tamp.relations", "tamp.grouping", "tamp.policy")
+SYMBOLIC_MODULES = ("tamp.catalogue", "tamp.scene", "tamp.generator", "tamp.dag", "tamp.time_model", "tamp.task_plan")
+FORBIDDEN = ("pybullet", "pybullet_data", "ompl", "scenes", "robots", "tamp.motion", "tamp.skills",
+             "tamp.execution", "tamp.grasps")
+
+# Imports each module in turn and names, for each forbidden module that appears, the import that
+# brought it in. Prints one JSON object: {"<forbidden module>": "<symbolic module>", ...}.
+PROBE = """
+import importlib, json, pkgutil, sys
+packages, modules, forbidden = json.loads(sys.argv[1])
+names = list(modules)
+for pkg in packages:
+    names.append(pkg)
+    names += [m.name for m in pkgutil.walk_packages(importlib.import_module(pkg).__path__, pkg + ".")]
+def bad():
+    return {m for m in sys.modules if any(m == f or m.startswith(f + ".") for f in forbidden)}
+found = {}
+for name in names:
+    before = bad()
+    importlib.import_module(name)
+    for m in sorted(bad() - before):
+        found[m] = name
+print(json.dumps(found))
+"""
+
+
+def _forbidden_imports(packages, modules) -> dict[str, str]:
+    args = json.dumps([list(packages), list(modules), list(FORBIDDEN)])
+    out = subprocess.run([sys.executable, "-c", PROBE, args], cwd=ROOT, capture_output=True, text=True,
+                         check=True, env={**os.environ, "PYTHONPATH": str(ROOT)})
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def test_symbolic_layers_import_no_physics_world():
+    found = _forbidden_imports(SYMBOLIC_PACKAGES, SYMBOLIC_MODULES)
+    assert found == {}, "symbolic modules import the physics world: " + ", ".join(
+        f"{mod} (via {via})" for mod, via in sorted(found.items()))
+
+
+@pytest.mark.parametrize("module", ["scenes.world", "tamp.execution.hand_reach"])
+def test_the_probe_sees_a_world_import(module):
+    found = _forbidden_imports((), (module,))
+    assert found.get("pybullet") == module
