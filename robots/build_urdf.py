@@ -9,17 +9,17 @@ Run ``python -m robots.build_urdf`` after changing the limits or the base geomet
 
 from __future__ import annotations
 
-import json
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import pybullet_data
 
+from robots.config import load_robot_config
 from robots.kinematics import DECK_BOTTOM, DECK_SIZE, MOUNT_PLATE, MOUNT_XYZ
+from robots.limits import JointLimits
 
 ROBOTS_DIR = Path(__file__).resolve().parent
 URDF_PATH = ROBOTS_DIR / "panda_mobile.urdf"
-LIMITS_PATH = ROBOTS_DIR / "panda_mobile_limits.json"
 
 
 
@@ -30,14 +30,14 @@ def _inertial(mass: float, inertia: float) -> str:
     )
 
 
-def _base_xml(mount_z: float, base_limits: dict) -> list[ET.Element]:
+def _base_xml(mount_z: float, base_limits: JointLimits) -> list[ET.Element]:
     dx, dy, dz = DECK_SIZE
     deck_z = DECK_BOTTOM + dz / 2
     plate_r, plate_h = MOUNT_PLATE
     plate_z = DECK_BOTTOM + dz + plate_h / 2
     mx, my, _ = MOUNT_XYZ
-    pmin, pmax = base_limits["position_min"], base_limits["position_max"]
-    vel = base_limits["velocity"]
+    pmin, pmax = base_limits.position_min.tolist(), base_limits.position_max.tolist()
+    vel = base_limits.velocity.tolist()
     wheels = "".join(
         f'<visual><origin xyz="{sx * (dx / 2 - 0.08)} {sy * (dy / 2 + 0.005)} 0.07" rpy="1.5708 0 0"/>'
         f'<geometry><cylinder radius="0.07" length="0.04"/></geometry>'
@@ -76,12 +76,13 @@ def _base_xml(mount_z: float, base_limits: dict) -> list[ET.Element]:
 
 def build_urdf() -> str:
     """The URDF text for the mobile Panda, built from pybullet_data's panda.urdf."""
-    limits = json.loads(LIMITS_PATH.read_text())
+    cfg = load_robot_config()
+    arm = cfg.arm
     source = Path(pybullet_data.getDataPath()) / "franka_panda" / "panda.urdf"
     panda = ET.parse(source).getroot()
     robot = ET.Element("robot", {"name": "panda_mobile"})
     mount_z = MOUNT_XYZ[2]
-    for element in _base_xml(mount_z, limits["base"]):
+    for element in _base_xml(mount_z, cfg.base):
         robot.append(element)
     for element in panda:
         if element.tag == "joint":
@@ -89,16 +90,16 @@ def build_urdf() -> str:
             if safety is not None:
                 element.remove(safety)
             name = element.get("name")
-            if name in limits["names"]:
-                k = limits["names"].index(name)
+            if name in arm.names:
+                k = arm.names.index(name)
                 lim = element.find("limit")
-                lim.set("lower", repr(limits["position_min"][k]))
-                lim.set("upper", repr(limits["position_max"][k]))
-                lim.set("velocity", repr(limits["velocity"][k]))
+                lim.set("lower", repr(float(arm.position_min[k])))
+                lim.set("upper", repr(float(arm.position_max[k])))
+                lim.set("velocity", repr(float(arm.velocity[k])))
             if name.startswith("panda_finger_joint"):
                 lim = element.find("limit")
-                lim.set("upper", repr(limits["gripper"]["max_width"] / 2))
-                lim.set("velocity", repr(limits["gripper"]["max_speed"] / 2))
+                lim.set("upper", repr(cfg.gripper.max_width / 2))
+                lim.set("velocity", repr(cfg.gripper.max_speed / 2))
         for mesh in element.iter("mesh"):
             mesh.set("filename", mesh.get("filename").replace("package://meshes/", "package://franka_panda/meshes/"))
         robot.append(element)

@@ -1,21 +1,23 @@
 """The robot's limits config (robots/panda_mobile_limits.json): arm, gripper and base limits.
 
-The arm block uses the flat keys of ``tamp.motion.limits.JointLimits.to_dict`` (names,
-position_min, ..., jerk, source), and both the arm and the ``base`` block are read into that one
-``JointLimits`` type; ``gripper`` is an extra block with its own ``source`` line.
+:func:`load_robot_config` is the one reader of that file: planning and timing (``arm_limits()``,
+``base_limits()``), the world's robot model, the skills' choices, the run check and the URDF
+builder all get their numbers from it, so Franka's datasheet values are written down once (in the
+file, with their source). The arm block uses the flat keys of ``robots.limits.JointLimits.to_dict``
+(names, position_min, ..., jerk, source), and both the arm and the ``base`` block are read into
+that one ``JointLimits`` type; ``gripper`` is an extra block with its own ``source`` line.
 """
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from robots.limits import JointLimits, read_limits_file
 from tamp.errors import TampInputError
-from tamp.motion.limits import JointLimits
 
 ROBOTS_DIR = Path(__file__).resolve().parent
 DEFAULT_LIMITS_PATH = ROBOTS_DIR / "panda_mobile_limits.json"
@@ -70,12 +72,7 @@ class RobotConfig:
 def load_robot_config(path: str | Path | None = None) -> RobotConfig:
     """Read and check the limits config (default: robots/panda_mobile_limits.json)."""
     p = Path(path) if path is not None else DEFAULT_LIMITS_PATH
-    try:
-        data = json.loads(p.read_text())
-    except FileNotFoundError:
-        raise TampInputError(f"{p}: no such robot config; check the path") from None
-    except json.JSONDecodeError as exc:
-        raise TampInputError(f"{p}: not valid JSON (line {exc.lineno}: {exc.msg})") from None
+    data = read_limits_file(p, "robot config")
     where = str(p)
     arm = _limits_block(data, where)
     if arm.dof != 7:
@@ -92,8 +89,21 @@ def load_robot_config(path: str | Path | None = None) -> RobotConfig:
         )
     except KeyError as exc:
         raise TampInputError(f"{where}.gripper: missing field {exc.args[0]!r}") from None
-    home = _frozen(data.get("home", [0.0] * 7), 7, f"{where}.home")
+    for key in ("home", "torque"):
+        if key not in data:
+            raise TampInputError(f"{where}: missing field {key!r}; see robots/panda_mobile_limits.json")
+    home = _frozen(data["home"], 7, f"{where}.home")
     if not arm.contains(home):
         raise TampInputError(f"{where}.home: {home.tolist()} is outside the arm's position limits")
-    torque = _frozen(data.get("torque", [87.0] * 4 + [12.0] * 3), 7, f"{where}.torque")
+    torque = _frozen(data["torque"], 7, f"{where}.torque")  # datasheet joint torques [Nm], in the file only
     return RobotConfig(arm, base, gripper, home, torque, p)
+
+
+def arm_limits(path: str | Path | None = None) -> JointLimits:
+    """The arm's limits from the robot config (default: robots/panda_mobile_limits.json)."""
+    return load_robot_config(path).arm
+
+
+def base_limits(path: str | Path | None = None) -> JointLimits:
+    """The mobile base's (x, y, yaw) limits: the ``base`` block of the robot config."""
+    return load_robot_config(path).base

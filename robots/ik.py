@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from robots.kinematics import arm_base_transform, chain, jacobian_rows, rotation_error_flat
-from tamp.motion.limits import JointLimits
+from robots.limits import JointLimits
 
 REACH = 0.855 + 0.107 + 0.105  # shoulder-to-TCP reach with the hand [m] (Franka: 855 mm to the flange)
 SHOULDER_Z = 0.333

@@ -84,8 +84,8 @@ def _rel(world, bottom, riders):
 
 def run_trial(name: str, categories, friction: float, acceleration: float) -> Trial:
     """One carry (see the module docstring)."""
+    from robots.config import base_limits
     from tamp.motion.carry_limits import scaled_base_limits
-    from tamp.motion.limits import base_limits
     from tamp.motion.timing import time_stop_at_waypoints
 
     world, bottom, riders = _carry_world(categories, friction)

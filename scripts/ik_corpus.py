@@ -50,7 +50,7 @@ def _converged(pe: float, oe: float) -> bool:
 
 def replay(path: str) -> int:
     import robots.ik as ik
-    from tamp.motion.limits import arm_limits
+    from robots.config import arm_limits
 
     with open(path, "rb") as fh:
         calls = pickle.load(fh)

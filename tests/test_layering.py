@@ -37,8 +37,8 @@ print(json.dumps(found))
 """
 
 
-def _forbidden_imports(packages, modules) -> dict[str, str]:
-    args = json.dumps([list(packages), list(modules), list(FORBIDDEN)])
+def _forbidden_imports(packages, modules, forbidden=FORBIDDEN) -> dict[str, str]:
+    args = json.dumps([list(packages), list(modules), list(forbidden)])
     out = subprocess.run([sys.executable, "-c", PROBE, args], cwd=ROOT, capture_output=True, text=True,
                          check=True, env={**os.environ, "PYTHONPATH": str(ROOT)})
     return json.loads(out.stdout.strip().splitlines()[-1])
@@ -48,6 +48,13 @@ def test_symbolic_layers_import_no_physics_world():
     found = _forbidden_imports(SYMBOLIC_PACKAGES, SYMBOLIC_MODULES)
     assert found == {}, "symbolic modules import the physics world: " + ", ".join(
         f"{mod} (via {via})" for mod, via in sorted(found.items()))
+
+
+def test_robot_limits_and_kinematics_import_no_simulator():
+    """The one limits type and loader (robots/limits.py, robots/config.py) sit below the motion layer."""
+    found = _forbidden_imports((), ("robots.limits", "robots.config", "robots.kinematics"),
+                               ("pybullet", "ompl", "scenes", "tamp.motion", "tamp.skills", "tamp.execution"))
+    assert found == {}, found
 
 
 @pytest.mark.parametrize("module", ["scenes.world", "tamp.execution.hand_reach"])

@@ -40,7 +40,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 def _check(args: argparse.Namespace) -> int:
     """Check every file and run given; one line per bad one (all are checked), exit 2 if any is bad."""
-    from tamp.motion.limits import load_limits_json
+    from robots.limits import load_limits_json
 
     if not args.file and not args.run:
         raise TampInputError("check-trajectory: give trajectory files, or --run DIR for an exported run")

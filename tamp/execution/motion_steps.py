@@ -15,7 +15,6 @@ import numpy as np
 
 from tamp.execution.gif import GifRecorder
 from tamp.execution.report import StepRecord
-from tamp.motion.limits import arm_limits, base_limits
 from tamp.motion.trajectory import TimedTrajectory
 from tamp.skills.command import PHYSICS, Attach, Close, Command, Detach, Motion, Open, Settle
 from tamp.skills.planner import wrap_angle
@@ -38,7 +37,7 @@ class StepRunner:
 
     def __init__(self, world, *, gif: GifRecorder | None = None):
         self.world, self.gif = world, gif
-        self.limits, self.base_limits = arm_limits(), base_limits()
+        self.limits, self.base_limits = world.config.arm, world.config.base  # the world's robot config
         self.clock = 0.0
         self.steps: list[StepRecord] = []
         self.exports: list = []  # MotionSegment / GripperEvent, in execution order

@@ -20,9 +20,10 @@ from typing import Any
 
 import numpy as np
 
+from robots.config import arm_limits, base_limits
+from robots.limits import JointLimits
 from tamp.motion.collision import PAIRWISE
 from tamp.motion.limit_check import first_violation
-from tamp.motion.limits import JointLimits, arm_limits, base_limits
 from tamp.motion.pipeline import (
     TimedMotion,
     plan_timed_base_motion,

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tamp.motion.limits import JointLimits
+from robots.limits import JointLimits
 from tamp.motion.timing import IsValid, time_blended, time_stop_at_waypoints
 from tamp.motion.trajectory import BLENDED, DT, TimedTrajectory
 

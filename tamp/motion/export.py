@@ -25,8 +25,8 @@ from typing import Any
 
 import numpy as np
 
+from robots.limits import JointLimits
 from tamp.atomic_write import write_json_atomic, write_text_atomic
-from tamp.motion.limits import JointLimits
 from tamp.motion.trajectory import DT, TimedTrajectory
 
 EXPORT_FORMAT = "tamp-motion-export/1"

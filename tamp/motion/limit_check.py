@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from tamp.motion.limits import JointLimits
+from robots.limits import JointLimits
 
 REST_TOL_VELOCITY = 1e-6  # rad/s: listed velocity at the first/last sample
 REST_TOL_ACCELERATION = 1e-5  # rad/s^2

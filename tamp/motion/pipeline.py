@@ -16,9 +16,9 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from robots.limits import JointLimits
 from tamp.motion.carry_limits import CarryLimit, time_carry
 from tamp.motion.cartesian import ForwardKinematics, InverseKinematics, cartesian_path
-from tamp.motion.limits import JointLimits
 from tamp.motion.planning import IsValid, PlannedPath, plan_base_path, plan_joint_path
 from tamp.motion.timing import time_blended, time_stop_at_waypoints
 from tamp.motion.trajectory import TimedTrajectory

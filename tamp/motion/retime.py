@@ -14,9 +14,9 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
+from robots.limits import JointLimits
 from tamp.errors import TampInputError
 from tamp.motion.limit_check import first_violation
-from tamp.motion.limits import JointLimits
 from tamp.motion.trajectory import BLENDED, DT, STOP_AT_WAYPOINTS, TimedTrajectory
 from tamp.motion.trajectory_file import LoadedTrajectory
 

@@ -29,8 +29,8 @@ from pathlib import Path
 import numpy as np
 
 from robots.config import GripperLimits, load_robot_config
+from robots.limits import JointLimits
 from tamp.errors import TampInputError
-from tamp.motion.limits import JointLimits
 from tamp.motion.manifest import GripperEntry, MotionEntry, RunManifest, read_manifest
 from tamp.motion.trajectory import DT
 from tamp.motion.trajectory_file import LoadedTrajectory, check_trajectory_file

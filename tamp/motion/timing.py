@@ -26,8 +26,8 @@ from ruckig import (
     Trajectory,
 )
 
+from robots.limits import JointLimits
 from tamp.motion.limit_check import first_violation
-from tamp.motion.limits import JointLimits
 from tamp.motion.trajectory import BLENDED, DT, STOP_AT_WAYPOINTS, TimedTrajectory
 
 IsValid = Callable[[np.ndarray], bool]

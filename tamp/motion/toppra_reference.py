@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from tamp.motion.limits import JointLimits
+from robots.limits import JointLimits
 
 _GRIDPOINTS = 201
 

@@ -14,10 +14,11 @@ from typing import Any
 
 import numpy as np
 
+from robots.config import arm_limits, base_limits
+from robots.limits import JointLimits
 from tamp.errors import TampInputError
 from tamp.motion.export import csv_header
 from tamp.motion.limit_check import Violation, first_violation
-from tamp.motion.limits import JointLimits, arm_limits, base_limits
 from tamp.motion.trajectory import DT
 
 _TIME_TOL = 1e-9  # s: timestamps must sit on the 1 ms grid

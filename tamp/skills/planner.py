@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from tamp.motion.limits import arm_limits, base_limits
 from tamp.motion.pipeline import (
     plan_timed_base_motion,
     plan_timed_cartesian_motion,
@@ -31,7 +30,7 @@ class MotionPlanner:
 
     def __init__(self, world, *, planner: str = "RRTConnect", time_limit: float = 1.0):
         self.world, self.planner, self.time_limit = world, planner, time_limit
-        self.limits, self.base_limits = arm_limits(), base_limits()
+        self.limits, self.base_limits = world.config.arm, world.config.base  # the world's robot config
         self.friction_limited = True  # carrying drives keep the stack within its friction limit
         self.kinematics = WorldKinematics(world)
         t, c = world.layout.table, world.layout.cabinet

@@ -14,8 +14,8 @@ import pybullet as pb
 import pybullet_data
 import pytest
 
+from robots.config import arm_limits
 from tamp.motion.collision import CollisionChecker
-from tamp.motion.limits import franka_datasheet_limits
 
 ARM_JOINTS = tuple(range(7))
 HAND, LEFT, RIGHT, TCP = 8, 9, 10, 11  # pybullet_data panda.urdf link indices
@@ -48,7 +48,7 @@ class PandaBox:
     def ik(self, pose: np.ndarray, seed: np.ndarray) -> np.ndarray | None:
         from tamp.motion.collision import _matrix_pose
 
-        lim = franka_datasheet_limits()
+        lim = arm_limits()
         pos, orn = _matrix_pose(pose)
         q = np.asarray(seed, dtype=float)
         for _ in range(30):  # PyBullet's IK starts from the current joints: restart it from its last answer
@@ -71,7 +71,7 @@ def _self_pairs(client: int, robot: int) -> list[tuple[int, int]]:
     """Link pairs that are apart in most random configurations (adjacent/always-touching excluded)."""
     links = [j for j in range(pb.getNumJoints(robot, physicsClientId=client))
              if pb.getCollisionShapeData(robot, j, physicsClientId=client)]
-    lim = franka_datasheet_limits()
+    lim = arm_limits()
     rng = np.random.default_rng(0)
     touching = dict.fromkeys(itertools.combinations(links, 2), 0)
     samples = 60

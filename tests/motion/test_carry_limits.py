@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from robots.config import base_limits
 from tamp.motion.carry_limits import (
     CARRY_SAFETY,
     TRACKING_LIMIT,
@@ -15,7 +16,6 @@ from tamp.motion.carry_limits import (
     time_carry,
 )
 from tamp.motion.limit_check import first_violation
-from tamp.motion.limits import base_limits
 from tamp.motion.timing import time_blended, time_stop_at_waypoints
 from tamp.motion.trajectory import TimedTrajectory
 

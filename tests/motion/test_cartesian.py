@@ -3,12 +3,12 @@
 import numpy as np
 import pytest
 
+from robots.config import arm_limits
 from tamp.motion.cartesian import cartesian_path, interpolate_pose, pose_error
-from tamp.motion.limits import franka_datasheet_limits
 from tamp.motion.planning import NoPathError, UnreachablePoseError
 from tamp.motion.timing import time_stop_at_waypoints
 
-LIM = franka_datasheet_limits()
+LIM = arm_limits()
 BOUNDS = (LIM.position_min, LIM.position_max)
 
 

@@ -4,12 +4,12 @@ import numpy as np
 import pybullet as pb
 import pytest
 
+from robots.config import arm_limits
 from tamp.motion.collision import PAIRWISE, Attachment, attachment_offset
-from tamp.motion.limits import franka_datasheet_limits
 from tamp.motion.planning import first_invalid_on_path, plan_joint_path, seed_planners
 from tamp.motion.timing import time_blended
 
-LIM = franka_datasheet_limits()
+LIM = arm_limits()
 BOUNDS = (LIM.position_min, LIM.position_max)
 LEFT_OF_BOX = np.array([1.0, 0.6, 0.0, -1.2, 0.0, 1.8, 0.785])
 RIGHT_OF_BOX = np.array([-1.0, 0.6, 0.0, -1.2, 0.0, 1.8, 0.785])

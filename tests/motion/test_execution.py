@@ -5,10 +5,10 @@ import pybullet as pb
 import pybullet_data
 import pytest
 
-from tamp.motion.limits import franka_datasheet_limits
+from robots.config import arm_limits
 from tamp.motion.timing import time_blended, time_stop_at_waypoints
 
-LIM = franka_datasheet_limits()
+LIM = arm_limits()
 READY = np.array([0.0, -0.5, 0.0, -2.2, 0.0, 1.7, 0.785])
 PATH = np.stack([READY, READY + [1.2, 0.4, -0.5, 0.6, 0.8, -0.4, 1.0], READY + [1.5, -0.2, 0.3, 0.2, 0.8, 0.3, -0.5]])
 TORQUE = [87.0] * 4 + [12.0] * 3  # Franka datasheet joint torque limits

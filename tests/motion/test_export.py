@@ -5,13 +5,13 @@ import json
 import numpy as np
 import pytest
 
+from robots.config import arm_limits, base_limits
 from tamp.errors import TampInputError
 from tamp.motion.export import GripperEvent, MotionSegment, csv_header, export_motion
-from tamp.motion.limits import base_limits, franka_datasheet_limits
 from tamp.motion.timing import time_blended, time_stop_at_waypoints
 from tamp.motion.trajectory_file import check_trajectory_file, read_trajectory_file
 
-LIM = franka_datasheet_limits()
+LIM = arm_limits()
 READY = np.array([0.0, -0.5, 0.0, -2.2, 0.0, 1.7, 0.785])
 PATH = np.stack([READY, READY + [0.8, 0.3, -0.2, 0.4, 0.3, -0.2, 0.5], READY + [1.2, -0.1, 0.2, 0.2, 0.5, 0.1, -0.3]])
 

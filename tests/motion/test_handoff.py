@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import tamp.cli
-from tamp.motion.limits import base_limits
+from robots.config import base_limits
 from tamp.motion.run_check import check_run
 from tamp.motion.trajectory_file import read_trajectory_file
 

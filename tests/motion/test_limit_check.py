@@ -2,11 +2,11 @@
 
 import numpy as np
 
+from robots.config import arm_limits
 from tamp.motion.limit_check import finite_differences, first_violation
-from tamp.motion.limits import franka_datasheet_limits
 from tamp.motion.timing import time_stop_at_waypoints
 
-LIM = franka_datasheet_limits()
+LIM = arm_limits()
 MID = (LIM.position_min + LIM.position_max) / 2
 
 

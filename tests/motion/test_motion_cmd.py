@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 
 import tamp.cli
+from robots.config import arm_limits
 from tamp.motion.export import MotionSegment, export_motion
-from tamp.motion.limits import franka_datasheet_limits
 from tamp.motion.timing import time_stop_at_waypoints
 
-LIM = franka_datasheet_limits()
+LIM = arm_limits()
 READY = np.array([0.0, -0.5, 0.0, -2.2, 0.0, 1.7, 0.785])
 
 

@@ -7,7 +7,7 @@ import sys
 import numpy as np
 import pytest
 
-from tamp.motion.limits import franka_datasheet_limits
+from robots.config import arm_limits
 from tamp.motion.planning import (
     InvalidGoalError,
     InvalidStartError,
@@ -18,7 +18,7 @@ from tamp.motion.planning import (
     seed_planners,
 )
 
-LIM = franka_datasheet_limits()
+LIM = arm_limits()
 BOUNDS = (LIM.position_min, LIM.position_max)
 MID = (LIM.position_min + LIM.position_max) / 2
 START = MID + np.array([-1.5, 0, 0, 0, 0, 0, 0])
@@ -145,8 +145,8 @@ def test_se2_yaw_starts_at_the_real_start_and_stays_inside_the_joint_limits():
 _DETERMINISM = """
 import json, numpy as np
 from tamp.motion.planning import plan_joint_path
-from tamp.motion.limits import franka_datasheet_limits
-L = franka_datasheet_limits(); mid = (L.position_min + L.position_max) / 2
+from robots.config import arm_limits
+L = arm_limits(); mid = (L.position_min + L.position_max) / 2
 ok = lambda q: bool(np.linalg.norm(q - mid) > 0.8)
 d = np.zeros(7); d[0] = 1.5
 out = [plan_joint_path(mid - d, mid + d, ok, (L.position_min, L.position_max), seed=77).waypoints.tolist()

@@ -4,15 +4,15 @@ only within PATH_TOLERANCE of the simulated blend, the scaled limits hold."""
 import numpy as np
 import pytest
 
+from robots.config import arm_limits
 from tamp.errors import TampInputError
 from tamp.motion.export import MotionSegment, export_motion
 from tamp.motion.limit_check import first_violation
-from tamp.motion.limits import franka_datasheet_limits
 from tamp.motion.retime import PATH_TOLERANCE, path_deviation, retime
 from tamp.motion.timing import time_blended
 from tamp.motion.trajectory_file import read_trajectory_file
 
-LIM = franka_datasheet_limits()
+LIM = arm_limits()
 READY = np.array([0.0, -0.5, 0.0, -2.2, 0.0, 1.7, 0.785])
 PATH = np.stack([READY, READY + [0.6, 0.3, 0, 0, 0, 0, 0], READY + [0.6, 0.6, 0.4, 0.2, 0, 0, 0.3]])
 

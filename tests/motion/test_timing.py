@@ -5,13 +5,13 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from robots.config import arm_limits
 from tamp.motion.limit_check import first_violation
-from tamp.motion.limits import franka_datasheet_limits
 from tamp.motion.timing import time_blended, time_stop_at_waypoints
 from tamp.motion.toppra_reference import toppra_segments_duration, toppra_spline_duration
 from tamp.motion.trajectory import BLENDED, STOP_AT_WAYPOINTS
 
-LIM = franka_datasheet_limits()
+LIM = arm_limits()
 MID = (LIM.position_min + LIM.position_max) / 2
 HALF = (LIM.position_max - LIM.position_min) / 2
 
@@ -118,7 +118,7 @@ def test_blend_that_would_clip_an_obstacle_falls_back_to_the_safe_timing():
 
 def test_blended_base_timing_is_inside_the_base_limits_and_starts_and_ends_at_rest():
     """A base path around a box, timed through its waypoints: every 1 ms sample within the base limits."""
-    from tamp.motion.limits import base_limits
+    from robots.config import base_limits
     from tamp.motion.pipeline import plan_timed_base_motion
     from tamp.motion.planning import seed_planners
 

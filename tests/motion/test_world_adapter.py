@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from tamp.motion.limits import arm_limits
+from robots.config import arm_limits
 from tamp.motion.planning import first_invalid_on_path, plan_joint_path, seed_planners
 from tamp.motion.world_adapter import world_checker, world_query_checker
 
@@ -79,7 +79,7 @@ def test_plan_in_the_world_is_free_when_rechecked_by_the_world(world):
 @pytest.mark.parametrize("make_checker", [world_checker, world_query_checker])
 def test_planned_motions_leave_the_robot_where_it_was(world, make_checker):
     """Planning and the blend re-check move the robot through checked states; the pipeline puts it back."""
-    from tamp.motion.limits import base_limits
+    from robots.config import base_limits
     from tamp.motion.pipeline import plan_timed_base_motion, plan_timed_joint_motion
     from tamp.motion.planning import InvalidGoalError
 

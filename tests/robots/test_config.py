@@ -40,7 +40,7 @@ def test_base_and_gripper_limits_have_sources():
 def test_limits_file_is_readable_by_the_flat_joint_limits_format():
     data = json.loads(DEFAULT_LIMITS_PATH.read_text())
     for key in ("names", "position_min", "position_max", "velocity", "acceleration", "jerk", "source"):
-        assert key in data  # tamp.motion.limits.JointLimits.from_dict reads these top-level keys
+        assert key in data  # robots.limits.JointLimits.from_dict reads these top-level keys
 
 
 def test_urdf_joint_limits_match_the_config():
@@ -65,6 +65,7 @@ def test_urdf_joint_limits_match_the_config():
         (lambda d: d["base"].__setitem__("acceleration", [1.0, 0.0, 1.0]), "must be > 0"),
         (lambda d: d.__setitem__("velocity", [1.0] * 6), "need 7 finite numbers"),
         (lambda d: d.pop("gripper"), "needs 'base' and 'gripper'"),
+        (lambda d: d.pop("torque"), "missing field 'torque'"),
     ],
 )
 def test_bad_config_is_a_clear_error(tmp_path, edit, message):

@@ -39,9 +39,9 @@ def test_summary_reports_reductions_only_where_both_methods_succeed():
 
 
 def test_profile_buckets_count_ik_time_and_nothing_else():
+    from robots.config import arm_limits
     from robots.ik import solve_ik
     from robots.kinematics import rot_x, transform
-    from tamp.motion.limits import franka_datasheet_limits
 
     profile = load("profile_run")
     empty = cProfile.Profile()
@@ -50,7 +50,7 @@ def test_profile_buckets_count_ik_time_and_nothing_else():
     assert set(profile.buckets(pstats.Stats(empty)).values()) == {0.0}  # nothing ran: every bucket is zero
     p = cProfile.Profile()
     p.enable()
-    solve_ik(transform(rot_x(np.pi), (0.55, 0.1, 0.78)), (0.0, 0.0, 0.0), franka_datasheet_limits())
+    solve_ik(transform(rot_x(np.pi), (0.55, 0.1, 0.78)), (0.0, 0.0, 0.0), arm_limits())
     p.disable()
     b = profile.buckets(pstats.Stats(p))
     assert b["IK (incl. its collision checks)"] > 0

@@ -5,10 +5,10 @@ move at the configured limits (and slides when the acceleration is far beyond th
 import numpy as np
 import pytest
 
+from robots.limits import JointLimits
 from scenes.world_physics import check_rest, settle
 from tamp.catalogue import CATALOGUE, category_supports
 from tamp.grasps import place_on_object
-from tamp.motion.limits import JointLimits
 
 from .conftest import CHAIN, sim_scene
 

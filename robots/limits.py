@@ -1,10 +1,10 @@
-"""Kinematic limits (position, velocity, acceleration, jerk per joint) that every plan and timing uses.
+"""``JointLimits``: position, velocity, acceleration and jerk per joint, the one limits type of the project.
 
-``JointLimits`` is the one limits type of the project: the world side's robot config
-(robots/config.py) holds its arm and base blocks as ``JointLimits`` too. The arm's limits come
-from robots/panda_mobile_limits.json (its flat arm keys match ``JointLimits.to_dict``), and from
-Franka's public "Limits for Panda" datasheet, kept in exactly one table here, when no config is
-installed.
+Planning, timing and the checks (tamp/motion), the IK (robots/ik.py) and the skills' choices all
+use it. The robot's own limits (arm and base) are read once, from robots/panda_mobile_limits.json,
+by :func:`robots.config.load_robot_config`; the arm block there uses the flat keys of
+:meth:`JointLimits.to_dict`, so a limits file for ``tamp check-trajectory --limits`` has the same
+format (:func:`load_limits_json`). Pure numpy: no simulator is imported from here.
 """
 
 from __future__ import annotations
@@ -18,21 +18,6 @@ from typing import Any
 import numpy as np
 
 from tamp.errors import TampInputError
-
-PANDA_JOINT_NAMES: tuple[str, ...] = tuple(f"panda_joint{i}" for i in range(1, 8))
-
-# Franka "Limits for Panda" datasheet (see shared facts.md); NOT the pybullet_data URDF's limits.
-_FRANKA_DATASHEET: dict[str, tuple[float, ...]] = {
-    "position_min": (-2.8973, -1.7628, -2.8973, -3.0718, -2.8973, -0.0175, -2.8973),
-    "position_max": (2.8973, 1.7628, 2.8973, -0.0698, 2.8973, 3.7525, 2.8973),
-    "velocity": (2.1750, 2.1750, 2.1750, 2.1750, 2.6100, 2.6100, 2.6100),
-    "acceleration": (15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0),
-    "jerk": (7500.0, 3750.0, 5000.0, 6250.0, 7500.0, 10000.0, 10000.0),
-}
-FRANKA_DATASHEET_SOURCE = "Franka Emika 'Limits for Panda' datasheet"
-
-# written by the world/robot side (robots/config.py reads the same file)
-ROBOT_LIMITS_PATH = Path(__file__).resolve().parents[2] / "robots" / "panda_mobile_limits.json"
 
 
 def _vec(values: Sequence[float]) -> np.ndarray:
@@ -131,45 +116,22 @@ class JointLimits:
             raise TampInputError(f"{where}: {exc}") from None
 
 
-def franka_datasheet_limits() -> JointLimits:
-    """The Panda arm's limits from Franka's datasheet (the one copy of that table)."""
-    d = _FRANKA_DATASHEET
-    return JointLimits(
-        PANDA_JOINT_NAMES, d["position_min"], d["position_max"], d["velocity"],
-        d["acceleration"], d["jerk"], FRANKA_DATASHEET_SOURCE,
-    )
-
-
-def _read_config(path: Path) -> dict[str, Any]:
+def read_limits_file(path: str | Path, what: str = "limits file") -> dict[str, Any]:
+    """The JSON object in ``path``; a missing, unreadable or malformed file is a clear error naming ``what``."""
+    p = Path(path)
     try:
-        data = json.loads(path.read_text())
+        data = json.loads(p.read_text())
     except FileNotFoundError:
-        raise TampInputError(f"{path}: no such limits file; check the path") from None
-    except (OSError, json.JSONDecodeError) as exc:
-        raise TampInputError(f"{path}: cannot read limits ({exc})") from None
+        raise TampInputError(f"{p}: no such {what}; check the path") from None
+    except json.JSONDecodeError as exc:
+        raise TampInputError(f"{p}: not valid JSON (line {exc.lineno}: {exc.msg})") from None
+    except OSError as exc:
+        raise TampInputError(f"{p}: cannot read the {what} ({exc})") from None
     if not isinstance(data, dict):
-        raise TampInputError(f"{path}: limits must be a JSON object")
+        raise TampInputError(f"{p}: the {what} must be a JSON object")
     return data
 
 
-def arm_limits(config: str | Path | None = None) -> JointLimits:
-    """The arm limits from ``config`` or robots/panda_mobile_limits.json; the datasheet if neither exists."""
-    path = Path(config) if config is not None else ROBOT_LIMITS_PATH
-    if config is None and not path.exists():
-        return franka_datasheet_limits()
-    return JointLimits.from_dict(_read_config(path), where=str(path))
-
-
-def base_limits(config: str | Path | None = None) -> JointLimits:
-    """The mobile base's (x, y, yaw) limits: the ``base`` block of the robot limits config."""
-    path = Path(config) if config is not None else ROBOT_LIMITS_PATH
-    block = _read_config(path).get("base")
-    if not isinstance(block, dict):
-        raise TampInputError(f"{path}: needs a 'base' block with the base's limits")
-    return JointLimits.from_dict(block, where=f"{path}.base")
-
-
 def load_limits_json(path: str | Path) -> JointLimits:
-    """Read limits written by :meth:`JointLimits.to_dict`."""
-    p = Path(path)
-    return JointLimits.from_dict(_read_config(p), where=str(p))
+    """Read limits written by :meth:`JointLimits.to_dict` (the robot config's arm block reads too)."""
+    return JointLimits.from_dict(read_limits_file(path), where=str(path))
