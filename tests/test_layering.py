@@ -2,6 +2,7 @@
 the symbolic layers (catalogue, scene, generator, relations, DAG, grouping, policy, task plan) holds
 no simulator, robot, scenes, motion, skills or execution module afterwards."""
 
+import ast
 import json
 import os
 import subprocess
@@ -61,3 +62,33 @@ def test_robot_limits_and_kinematics_import_no_simulator():
 def test_the_probe_sees_a_world_import(module):
     found = _forbidden_imports((), (module,))
     assert found.get("pybullet") == module
+
+
+def _imported_names(path: Path) -> set[str]:
+    """Every module an ``import`` statement in ``path`` names, top level or inside a function."""
+    names: set[str] = set()
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.Import):
+            names.update(a.name for a in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+            names.add(node.module)
+    return names
+
+
+def _static_violations(files, forbidden) -> list[str]:
+    return sorted(f"{f.relative_to(ROOT)}: {name}" for f in files for name in _imported_names(f)
+                  if any(name == b or name.startswith(b + ".") for b in forbidden))
+
+
+def test_no_deferred_import_reaches_the_physics_world_either():
+    """Imports inside functions escape the fresh-interpreter probe; read them from the source."""
+    files = [p for pkg in SYMBOLIC_PACKAGES for p in (ROOT / pkg.replace(".", "/")).rglob("*.py")]
+    files += [ROOT / (m.replace(".", "/") + ".py") for m in SYMBOLIC_MODULES]
+    assert _static_violations(files, FORBIDDEN) == []
+
+
+def test_the_motion_layer_imports_nothing_above_it():
+    """tamp/motion plans and times; the skills, the executor and the benchmarks build on it."""
+    files = sorted((ROOT / "tamp" / "motion").rglob("*.py"))
+    above = ("tamp.skills", "tamp.execution", "tamp.bench", "tamp.bench_motion", "tamp.commands", "tamp.cli")
+    assert _static_violations(files, above) == []

@@ -101,7 +101,7 @@ def _report(as_json: bool, obj: dict, line: str, ok: bool = False) -> None:
 
 
 def _bench(args: argparse.Namespace) -> int:
-    from tamp.motion.bench import run_motion_bench
+    from tamp.bench_motion import run_motion_bench
     from tamp.motion.planning import PLANNERS
 
     if args.planner not in PLANNERS:

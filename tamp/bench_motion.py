@@ -1,5 +1,8 @@
 """``tamp bench-motion``: random pick and place queries on generated simulator scenes.
 
+It sits above the motion layer (it drives the simulator world and the skills), next to the
+paper's benchmark (tamp/bench.py).
+
 Per query: the base drives (SE(2) plan, arm tucked) to face a random object; then the same pick
 and place skills as ``tamp run`` (tamp.skills) plan the whole pick (transit to the pre-grasp,
 approach, grasp, lift; the base moves again if another standing pose is needed) and the place on
