@@ -3,30 +3,11 @@
 
 import json
 
-import pytest
 
-import tamp.cli
-
-
-@pytest.fixture(autouse=True)
-def motion_commands(monkeypatch):
-    if "tamp.commands.motion_cmd" not in tamp.cli.COMMAND_MODULES:
-        monkeypatch.setattr(tamp.cli, "COMMAND_MODULES", (*tamp.cli.COMMAND_MODULES, "tamp.commands.motion_cmd"))
-
-
-def run(capsys, *argv):
-    try:
-        code = tamp.cli.main(list(argv))
-    except SystemExit as exc:  # flags are refused while parsing (argparse exits 2 with one error line)
-        code = exc.code
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
-def test_bench_motion_runs_small_and_exports_valid_trajectories(capsys, tmp_path):
+def test_bench_motion_runs_small_and_exports_valid_trajectories(cli, tmp_path):
     out = tmp_path / "bench.json"
-    code, _, _ = run(capsys, "bench-motion", "--queries", "2", "--seed", "3", "--objects", "6",
-                     "--pairs-per-scene", "1", "--export", str(tmp_path / "exp"), "-o", str(out))
+    code, _, _ = cli(["bench-motion", "--queries", "2", "--seed", "3", "--objects", "6",
+                      "--pairs-per-scene", "1", "--export", str(tmp_path / "exp"), "-o", str(out)])
     assert code == 0
     summary = json.loads(out.read_text())
     pp = summary["pick_place"]
@@ -42,14 +23,14 @@ def test_bench_motion_runs_small_and_exports_valid_trajectories(capsys, tmp_path
         actions = [e["action"] for e in events if e["type"] == "gripper"]
         assert actions == ["move", "grasp", "move"]  # open, grasp, release
         files = [manifest.parent / e["csv"] for e in events if e["type"] == "arm_trajectory"]
-        code, _, err = run(capsys, "check-trajectory", *map(str, files))
+        code, _, err = cli(["check-trajectory", *map(str, files)])
         assert code == 0, err
-        code, _, err = run(capsys, "check-trajectory", "--run", str(manifest.parent))  # one program too
+        code, _, err = cli(["check-trajectory", "--run", str(manifest.parent)])  # one program too
         assert code == 0, err
 
 
-def test_bench_motion_rejects_bad_arguments(capsys):
-    code, _, err = run(capsys, "bench-motion", "--queries", "0")
+def test_bench_motion_rejects_bad_arguments(cli):
+    code, _, err = cli(["bench-motion", "--queries", "0"])
     assert code == 2 and "--queries" in err
-    code, _, err = run(capsys, "bench-motion", "--queries", "1", "--planner", "AStar")
+    code, _, err = cli(["bench-motion", "--queries", "1", "--planner", "AStar"])
     assert code == 2 and "RRTConnect" in err
