@@ -3,6 +3,9 @@
 Joint origins are the pybullet_data URDF's (Franka's modified-DH values); the TCP is
 ``panda_grasptarget`` (hand + 0.105 m along its z axis, between the finger pads). Poses are
 4x4 homogeneous matrices. ``tests/robots`` checks these against PyBullet's own FK.
+
+Also the one home of the pose, quaternion and angle helpers every layer uses (rotations, 4x4
+poses, PyBullet (x, y, z, w) quaternions, yaw about z, :func:`wrap_angle`).
 """
 
 from __future__ import annotations
@@ -41,6 +44,20 @@ def rot_x(a: float) -> np.ndarray:
 def rot_z(a: float) -> np.ndarray:
     c, s = np.cos(a), np.sin(a)
     return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+
+
+def wrap_angle(a):
+    """``a`` [rad] (a number or an array) as the equivalent angle in [-pi, pi]: the IEEE remainder by
+    2 pi, exact, so an angle already in range comes back unchanged."""
+    if np.ndim(a) == 0:
+        return math.remainder(float(a), 2 * math.pi)
+    arr = np.asarray(a, dtype=float)
+    return np.array([math.remainder(v, 2 * math.pi) for v in arr.ravel().tolist()]).reshape(arr.shape)
+
+
+def yaw_of(pose: np.ndarray) -> float:
+    """Rotation about z [rad] of a 4x4 pose or a 3x3 rotation (its x axis's heading)."""
+    return float(np.arctan2(pose[1, 0], pose[0, 0]))
 
 
 def transform(rotation: np.ndarray | None = None, translation=(0.0, 0.0, 0.0)) -> np.ndarray:
@@ -231,6 +248,17 @@ def matrix_to_quat(m: np.ndarray) -> tuple[float, float, float, float]:
     if q[3] < 0:
         q = -q
     return tuple(float(v) for v in q)
+
+
+def yaw_to_quat(yaw: float) -> tuple[float, float, float, float]:
+    """(x, y, z, w) quaternion of a turn by ``yaw`` about z, continuous in ``yaw`` (no w >= 0 flip, so
+    :func:`quat_to_yaw` gives back any yaw in (-2 pi, 2 pi])."""
+    return 0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2)
+
+
+def quat_to_yaw(quat) -> float:
+    """The yaw of a quaternion about z written by :func:`yaw_to_quat` (x, y, z, w)."""
+    return 2.0 * math.atan2(float(quat[2]), float(quat[3]))
 
 
 def pose_to_matrix(position, quat) -> np.ndarray:

@@ -167,9 +167,9 @@ def _apply(world, cmd, limits: JointLimits, blimits: JointLimits, records: list,
 
 
 def _pick_and_place(world, q, limits, blimits, planner, time_limit, records, exports, stage) -> None:
+    from robots.kinematics import yaw_of
     from tamp.grasps import place_on_surface
     from tamp.skills import MotionPlanner, pick, place
-    from tamp.skills.candidates import yaw_of
 
     rng, home = q.rng, world.config.home
     oid = str(rng.choice(sorted(world.objects)))

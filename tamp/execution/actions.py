@@ -19,13 +19,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from robots.kinematics import yaw_of
 from tamp.catalogue import CATALOGUE
 from tamp.execution.checks import rest_record, rider_poses, stack_intact_records
 from tamp.execution.motion_steps import ExecutionError, StepRunner
 from tamp.execution.report import CheckRecord
 from tamp.grasps import place_on_object, place_on_surface
 from tamp.skills import Command, Infeasible, MotionPlanner, drive, pick, place
-from tamp.skills.candidates import aligned_yaws, yaw_of
+from tamp.skills.candidates import aligned_yaws
 from tamp.skills.place import CARRY
 from tamp.task_plan import Action
 

@@ -22,12 +22,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from robots.kinematics import yaw_of
 from tamp.execution.actions import ActionExecutor, SkillFailure
 from tamp.execution.motion_steps import ExecutionError
 from tamp.execution.replanning import SlotBook, finishing_actions, regroup
 from tamp.execution.report import ActionRecord, CheckRecord, Failure, Replan
 from tamp.skills import Infeasible
-from tamp.skills.candidates import yaw_of
 from tamp.task_plan import Action
 
 SLOT_TRIES = 3  # alternative slots tried when a stack's place in its slot is infeasible

@@ -13,11 +13,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from robots.kinematics import wrap_angle
 from tamp.execution.gif import GifRecorder
 from tamp.execution.report import StepRecord
 from tamp.motion.trajectory import TimedTrajectory
 from tamp.skills.command import PHYSICS, Attach, Close, Command, Detach, Motion, Open, Settle
-from tamp.skills.planner import wrap_angle
 
 EXPORT_KIND = {"transit": "transit", "transfer": "transfer", "approach": "approach", "place": "approach",
                "retreat": "retreat", "lift": "retreat", "base": "base"}

@@ -20,6 +20,8 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as pb
 
+from robots.kinematics import matrix_to_pose, pose_to_matrix
+
 BROADPHASE = "broadphase"
 PAIRWISE = "pairwise"
 
@@ -34,36 +36,11 @@ class Attachment:
     touching_links: frozenset[int] = frozenset()  # robot links it may touch (the gripper)
 
 
-def _pose_matrix(pos, orn) -> np.ndarray:
-    m = np.eye(4)
-    m[:3, :3] = np.array(pb.getMatrixFromQuaternion(orn)).reshape(3, 3)
-    m[:3, 3] = pos
-    return m
-
-
-def _matrix_pose(m: np.ndarray) -> tuple[list[float], list[float]]:
-    r = m[:3, :3]
-    # rotation matrix -> (x, y, z, w) quaternion, numerically stable branch on the largest term
-    tr = np.trace(r)
-    if tr > 0:
-        s = np.sqrt(tr + 1.0) * 2
-        q = [(r[2, 1] - r[1, 2]) / s, (r[0, 2] - r[2, 0]) / s, (r[1, 0] - r[0, 1]) / s, 0.25 * s]
-    else:
-        i = int(np.argmax(np.diag(r)))
-        j, k = (i + 1) % 3, (i + 2) % 3
-        s = np.sqrt(1.0 + r[i, i] - r[j, j] - r[k, k]) * 2
-        q = [0.0, 0.0, 0.0, (r[k, j] - r[j, k]) / s]
-        q[i] = 0.25 * s
-        q[j] = (r[j, i] + r[i, j]) / s
-        q[k] = (r[k, i] + r[i, k]) / s
-    return m[:3, 3].tolist(), q
-
-
 def attachment_offset(client: int, robot: int, link: int, body: int) -> np.ndarray:
     """The current pose of ``body`` in the frame of robot link ``link`` (to grasp it as it lies)."""
     st = pb.getLinkState(robot, link, computeForwardKinematics=True, physicsClientId=client)
     pos, orn = pb.getBasePositionAndOrientation(body, physicsClientId=client)
-    return np.linalg.inv(_pose_matrix(st[4], st[5])) @ _pose_matrix(pos, orn)
+    return np.linalg.inv(pose_to_matrix(st[4], st[5])) @ pose_to_matrix(pos, orn)
 
 
 class CollisionChecker:
@@ -123,7 +100,7 @@ class CollisionChecker:
                                     targetVelocities=self._zero_velocities, physicsClientId=self.client)
         for att in self.attachments:
             st = pb.getLinkState(self.robot, att.link, computeForwardKinematics=True, physicsClientId=self.client)
-            pos, orn = _matrix_pose(_pose_matrix(st[4], st[5]) @ att.offset)
+            pos, orn = matrix_to_pose(pose_to_matrix(st[4], st[5]) @ att.offset)
             pb.resetBasePositionAndOrientation(att.body, pos, orn, physicsClientId=self.client)
 
     def _contact_collides(self, a: int, link_a: int, b: int, link_b: int, distance: float) -> bool:

@@ -15,6 +15,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from robots.kinematics import wrap_angle
+
 IsValid = Callable[[np.ndarray], bool]
 
 PLANNERS: tuple[str, ...] = (
@@ -167,9 +169,9 @@ class _Space:
 
 
 def _se2_difference(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """b - a with the yaw difference wrapped to (-pi, pi] (the shorter turn)."""
+    """b - a with the yaw difference wrapped to [-pi, pi] (the shorter turn)."""
     d = b - a
-    d[2] = math.remainder(d[2], 2 * math.pi)
+    d[2] = wrap_angle(d[2])
     return d
 
 
@@ -344,7 +346,7 @@ def plan_base_path(
     space = _Space(3, low, high, "se2")
     planning_start, goals = q0.copy(), _goal_list(goal, 3)
     for q in (planning_start, *goals):
-        q[2] = math.remainder(q[2], 2 * math.pi)  # OMPL's SE(2) yaw lives in [-pi, pi]
+        q[2] = wrap_angle(q[2])  # OMPL's SE(2) yaw lives in [-pi, pi]
     result = _plan(space, planning_start, goals, is_valid, planner, time_limit, attempts,
                    resolution, simplify, _se2_difference)
     path = _unwrap_yaw(result.waypoints)
@@ -363,7 +365,7 @@ def _plan_bounded_yaw(q0, goal, is_valid, xy, yaw_bounds, planner, time_limit, a
         raise InvalidStartError(f"start yaw {q0[2]:.4f} is outside the base yaw limits [{lo:.4f}, {hi:.4f}]")
     goals = []
     for g in _goal_list(goal, 3):
-        base = q0[2] + math.remainder(g[2] - q0[2], 2 * math.pi)  # the nearest equivalent
+        base = q0[2] + wrap_angle(g[2] - q0[2])  # the nearest equivalent
         turns = range(-math.ceil((hi - lo) / (2 * math.pi)) - 1, math.ceil((hi - lo) / (2 * math.pi)) + 2)
         equivalents = sorted((base + 2 * math.pi * k for k in turns), key=lambda y: (abs(y - q0[2]), y))
         goals += [np.array([g[0], g[1], y]) for y in equivalents if lo <= y <= hi]

@@ -23,13 +23,13 @@ A gripper command is given ``|width change| / speed`` seconds on the clock (from
 from __future__ import annotations
 
 import json
-import math
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from robots.kinematics import yaw_to_quat
 from tamp.motion.export import Event, GripperEvent, MotionSegment
 
 ARM_TOPIC = "/tamp/arm/joint_trajectory"
@@ -79,8 +79,8 @@ def _base_message(types, seg: MotionSegment):
     points = []
     for k in range(tr.samples):
         x, y, yaw = (float(v) for v in tr.q[k])
-        pose = transform(translation=vec(x=x, y=y, z=0.0),
-                         rotation=quat(x=0.0, y=0.0, z=math.sin(yaw / 2), w=math.cos(yaw / 2)))
+        qx, qy, qz, qw = yaw_to_quat(yaw)
+        pose = transform(translation=vec(x=x, y=y, z=0.0), rotation=quat(x=qx, y=qy, z=qz, w=qw))
         vel = twist(linear=vec(x=float(tr.dq[k, 0]), y=float(tr.dq[k, 1]), z=0.0),
                     angular=vec(x=0.0, y=0.0, z=float(tr.dq[k, 2])))
         acc = twist(linear=vec(x=float(tr.ddq[k, 0]), y=float(tr.ddq[k, 1]), z=0.0),
@@ -89,11 +89,6 @@ def _base_message(types, seg: MotionSegment):
                             time_from_start=_duration(types, k * step)))
     return types["trajectory_msgs/msg/MultiDOFJointTrajectory"](header=_header(types, BASE_FRAME),
                                                                 joint_names=[BASE_JOINT], points=points)
-
-
-def yaw_of(rotation) -> float:
-    """The yaw of a quaternion about z (the inverse of how base poses are written)."""
-    return 2.0 * math.atan2(rotation.z, rotation.w)
 
 
 def _event_record(index: int, ev: Event) -> dict[str, Any]:

@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from robots.config import GripperLimits, load_robot_config
+from robots.kinematics import wrap_angle
 from robots.limits import JointLimits
 from tamp.errors import TampInputError
 from tamp.motion.manifest import GripperEntry, MotionEntry, RunManifest, read_manifest
@@ -85,7 +86,7 @@ def _stem_index(path: Path) -> int | None:
 def _join_gap(prev: np.ndarray, start: np.ndarray, limits: JointLimits) -> np.ndarray:
     gap = start - prev
     wrap = np.array(limits.wrap, dtype=bool)
-    gap[wrap] = (gap[wrap] + np.pi) % (2 * np.pi) - np.pi
+    gap[wrap] = wrap_angle(gap[wrap])
     return np.abs(gap)
 
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from tamp.skills.planner import wrap_angle
+from robots.kinematics import wrap_angle
 
 LIMIT_MARGIN = 0.01  # rad: grasp configurations keep this far inside the joint limits
 LIFT = 0.10  # m: straight up after grasping and above a place pose before descending
@@ -57,10 +57,6 @@ def on_a_limit(world, q: np.ndarray, margin: float = LIMIT_MARGIN) -> bool:
     next motion from there is refused as an invalid start (seed 655747: joint 7 at 2.8973)."""
     lim = world.config.arm
     return bool(np.any(q < lim.position_min + margin) or np.any(q > lim.position_max - margin))
-
-
-def yaw_of(pose: np.ndarray) -> float:
-    return float(np.arctan2(pose[1, 0], pose[0, 0]))
 
 
 def aligned_yaws(reference: float, count: int = 4) -> list[float]:

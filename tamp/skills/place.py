@@ -20,10 +20,10 @@ from collections import Counter
 
 import numpy as np
 
-from robots.kinematics import rot_z, transform
+from robots.kinematics import rot_z, transform, yaw_of
 from tamp.grasps import APPROACH_DISTANCE
 from tamp.motion.planning import PlanningFailure
-from tamp.skills.candidates import LIFT, base_candidates, lifted, yaw_of
+from tamp.skills.candidates import LIFT, base_candidates, lifted
 from tamp.skills.command import KINEMATIC, PHYSICS, Command, Detach, Infeasible, Open, Settle
 from tamp.skills.drive import tuck
 from tamp.skills.planner import MotionPlanner

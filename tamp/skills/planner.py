@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from robots.kinematics import wrap_angle
 from tamp.motion.pipeline import (
     plan_timed_base_motion,
     plan_timed_cartesian_motion,
@@ -18,11 +19,6 @@ from tamp.motion.world_kinematics import WorldKinematics
 from tamp.skills.command import KINEMATIC, PHYSICS, Motion
 
 BASE_MARGIN = 1.0  # m of free floor around the table and cabinet for base planning
-
-
-def wrap_angle(a: float) -> float:
-    """An angle in [-pi, pi)."""
-    return float((a + np.pi) % (2 * np.pi) - np.pi)
 
 
 class MotionPlanner:

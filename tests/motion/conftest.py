@@ -15,6 +15,7 @@ import pybullet_data
 import pytest
 
 from robots.config import arm_limits
+from robots.kinematics import matrix_to_pose, pose_to_matrix
 from tamp.motion.collision import CollisionChecker
 
 ARM_JOINTS = tuple(range(7))
@@ -40,16 +41,11 @@ class PandaBox:
         for j, v in zip(ARM_JOINTS, q, strict=True):
             pb.resetJointState(self.robot, j, float(v), physicsClientId=self.client)
         st = pb.getLinkState(self.robot, TCP, computeForwardKinematics=True, physicsClientId=self.client)
-        m = np.eye(4)
-        m[:3, :3] = np.array(pb.getMatrixFromQuaternion(st[5])).reshape(3, 3)
-        m[:3, 3] = st[4]
-        return m
+        return pose_to_matrix(st[4], st[5])
 
     def ik(self, pose: np.ndarray, seed: np.ndarray) -> np.ndarray | None:
-        from tamp.motion.collision import _matrix_pose
-
         lim = arm_limits()
-        pos, orn = _matrix_pose(pose)
+        pos, orn = matrix_to_pose(pose)
         q = np.asarray(seed, dtype=float)
         for _ in range(30):  # PyBullet's IK starts from the current joints: restart it from its last answer
             self.fk(q)

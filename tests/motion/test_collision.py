@@ -5,6 +5,7 @@ import pybullet as pb
 import pytest
 
 from robots.config import arm_limits
+from robots.kinematics import quat_to_matrix
 from tamp.motion.collision import PAIRWISE, Attachment, attachment_offset
 from tamp.motion.planning import first_invalid_on_path, plan_joint_path, seed_planners
 from tamp.motion.timing import time_blended
@@ -48,7 +49,7 @@ def test_held_object_collides_but_may_touch_the_gripper(panda_box):
     try:
         panda_box.checker().set_state(panda_box.ready)
         tcp = pb.getLinkState(robot, panda_box.tcp, computeForwardKinematics=True, physicsClientId=c)
-        axis = np.array(pb.getMatrixFromQuaternion(tcp[5])).reshape(3, 3)[:, 2]
+        axis = quat_to_matrix(tcp[5])[:, 2]
         # a 20 cm stick held at its top end, between the fingers, pointing out of the hand
         pb.resetBasePositionAndOrientation(held, (np.array(tcp[4]) + 0.09 * axis).tolist(), tcp[5],
                                            physicsClientId=c)

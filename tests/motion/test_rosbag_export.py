@@ -9,13 +9,13 @@ import pytest
 from rosbags.highlevel import AnyReader
 
 import tamp.cli
+from robots.kinematics import quat_to_yaw
 from tamp.motion.rosbag_export import (
     ARM_TOPIC,
     BASE_TOPIC,
     EVENTS_TOPIC,
     GRIPPER_TOPIC,
     typestore,
-    yaw_of,
 )
 from tamp.motion.trajectory_file import read_trajectory_file
 
@@ -53,7 +53,8 @@ def test_every_bag_point_equals_the_csv_row(exported_run, bag):
             assert list(msg.joint_names) == ["base"] and msg.header.frame_id == "odom"
             tf = [p.transforms[0] for p in msg.points]
             assert np.array_equal([[t.translation.x, t.translation.y] for t in tf], csv.q[:, :2])
-            np.testing.assert_allclose([yaw_of(t.rotation) for t in tf], csv.q[:, 2], rtol=0, atol=1e-12)
+            yaws = [quat_to_yaw((t.rotation.x, t.rotation.y, t.rotation.z, t.rotation.w)) for t in tf]
+            np.testing.assert_allclose(yaws, csv.q[:, 2], rtol=0, atol=1e-12)
             vel = np.array([[p.velocities[0].linear.x, p.velocities[0].linear.y, p.velocities[0].angular.z]
                             for p in msg.points])
             acc = np.array([[p.accelerations[0].linear.x, p.accelerations[0].linear.y,
