@@ -2,8 +2,8 @@
 
 :class:`World` owns its client (no global client id), builds the world from a ``tamp-scene/1``
 scene with a "sim" layout, rebuilds it deterministically (:meth:`World.reset`), and offers what the
-motion layer needs: kinematic robot configuration (:meth:`World.set_robot`), a collision query
-with one ``performCollisionDetection`` + ``getContactPoints`` per state (:mod:`scenes.world_collision`),
+motion layer needs: kinematic robot configuration (:meth:`World.set_robot`), the collision-filter
+modes and self-collision pairs the one collision checker uses (:mod:`tamp.motion.world_adapter`),
 grasp attachment with a fixed constraint (:meth:`World.attach`), physics stepping at 1 kHz with 100
 solver iterations, object poses, and save/restore (:meth:`World.snapshot`, :meth:`World.restore`).
 Physics checks (settle, rest-on-support, carrying) live in :mod:`scenes.world_physics`.

@@ -28,7 +28,7 @@ BUCKETS: dict[str, tuple[tuple[str, str], ...]] = {
                                                     ("tamp/motion/cartesian.py", "cartesian_path")),
     "trajectory timing (incl. blend re-checks)": (("tamp/motion/timing.py", "time_blended"),
                                                   ("tamp/motion/timing.py", "time_stop_at_waypoints")),
-    "collision queries (inside the above)": (("scenes/world_collision.py", "is_collision_free"),
+    "collision queries (inside the above)": (("tamp/motion/world_adapter.py", "is_collision_free"),
                                              ("tamp/motion/collision.py", "__call__"),
                                              ("tamp/motion/world_adapter.py", "__call__")),
     "physics (stepSimulation)": (("~", "<built-in method pybullet.stepSimulation>"),),

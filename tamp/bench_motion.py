@@ -35,7 +35,7 @@ from tamp.motion.pipeline import (
 from tamp.motion.planning import PlanningFailure, seed_planners
 from tamp.motion.toppra_reference import toppra_segments_duration, toppra_spline_duration
 from tamp.motion.trajectory import BLENDED
-from tamp.motion.world_adapter import world_checker, world_query_checker
+from tamp.motion.world_adapter import world_checker
 from tamp.motion.world_kinematics import WorldKinematics
 
 LIFT = 0.10  # m: lift straight up after grasping
@@ -233,9 +233,8 @@ def _random_pairs(world, rng: np.random.Generator, limits: JointLimits, n: int, 
 
 
 def _compare_methods(world, rng: np.random.Generator, limits: JointLimits, n: int) -> dict[str, Any]:
-    """The same random arm states through the world's query, our broadphase and our pairwise checks."""
-    checkers = {"world_query": world_query_checker(world), "broadphase": world_checker(world),
-                "pairwise": world_checker(world, method=PAIRWISE)}
+    """The same random arm states through the checker's two methods, broadphase and pairwise."""
+    checkers = {"broadphase": world_checker(world), "pairwise": world_checker(world, method=PAIRWISE)}
     states = rng.uniform(limits.position_min, limits.position_max, (n, limits.dof))
     answers = {name: [c(s) for s in states] for name, c in checkers.items()}
     world.set_robot(arm=world.config.home)
@@ -323,7 +322,7 @@ def summarise(records: list[dict], outcomes: Counter, pair_outcomes: Counter, co
             "states": cmp_states, "agree": sum(c["agree"] for c in compare),
             "disagreements": [d for c in compare for d in c["disagreements"]][:10],
             **{f"{name}_us": 1e6 * sum(c[f"{name}_s"] for c in compare) / max(cmp_states, 1)
-               for name in ("world_query", "broadphase", "pairwise")},
+               for name in ("broadphase", "pairwise")},
         },
     }
 

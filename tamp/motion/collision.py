@@ -1,14 +1,18 @@
 """``is_valid(q)`` callables over a PyBullet client: self-collision, world, and held objects.
 
-Two ways to answer the same question, which must agree:
+:class:`CollisionChecker` is the project's one collision checker: motion planning, the skills'
+checks and the simulator world's named queries (:mod:`tamp.motion.world_adapter`: ``world_checker``,
+``collisions``, ``is_collision_free``) all answer through it. Two ways to answer the same
+question, which must agree:
 - ``broadphase``: one ``performCollisionDetection`` pass, then ``getContactPoints`` for the robot
   and each held body (Bullet's AABB broadphase culls far pairs once for the whole world);
 - ``pairwise``: ``getClosestPoints`` per checked self link pair and per (robot or held body,
   obstacle body) pair.
 
 A state collides when any checked pair is closer than ``clearance`` (m; 0 = touching is still
-free, any penetration is not; a small negative value tolerates numerical contact). Held objects follow their robot link with a fixed offset; contacts
-between held objects (a carried stack) and with the gripper links are allowed.
+free, any penetration is not; a small negative value tolerates numerical contact). Held objects
+follow their robot link with a fixed offset; contacts between held objects (a carried stack) and
+with the gripper links are allowed.
 """
 
 from __future__ import annotations
@@ -24,6 +28,8 @@ from robots.kinematics import matrix_to_pose, pose_to_matrix
 
 BROADPHASE = "broadphase"
 PAIRWISE = "pairwise"
+Hit = tuple[int, int, int, int, float]  # (body a, link a, body b, link b, distance [m]) of a colliding pair
+Keep = Callable[[Hit], bool]
 
 
 @dataclass(frozen=True, eq=False)
@@ -118,32 +124,47 @@ class CollisionChecker:
         mover, other = (a, b) if (a == robot or a in held) else (b, a)
         return other in self._obstacle_set and frozenset((mover, other)) not in self.allowed
 
-    def collides_broadphase(self) -> bool:
+    def _broadphase_hits(self, first: bool, keep: Keep | None) -> list[Hit]:
         """One broadphase + narrowphase pass for the whole world, then the robot's and held bodies' contacts."""
         pb.performCollisionDetection(physicsClientId=self.client)
+        hits: list[Hit] = []
         for body in (self.robot, *(att.body for att in self.attachments)):
             for c in pb.getContactPoints(bodyA=body, physicsClientId=self.client):
-                if self._contact_collides(c[1], c[3], c[2], c[4], c[8]):
-                    return True
-        return False
+                if body != self.robot and self.robot in (c[1], c[2]):
+                    continue  # already seen from the robot's side
+                hit = (c[1], c[3], c[2], c[4], c[8])
+                if self._contact_collides(*hit) and (keep is None or keep(hit)):
+                    hits.append(hit)
+                    if first:
+                        return hits
+        return hits
 
-    def collides_pairwise(self) -> bool:
+    def _pairwise_hits(self, first: bool, keep: Keep | None) -> list[Hit]:
         """Closest-point queries per self link pair and per (robot or held body, obstacle) pair."""
         cid, d = self.client, self.clearance
-        for la, lb in self.self_pairs:
-            pts = pb.getClosestPoints(self.robot, self.robot, d, la, lb, physicsClientId=cid)
-            if any(p[8] < d for p in pts):
-                return True
-        for body in (self.robot, *(att.body for att in self.attachments)):
-            for other in self.obstacles:
-                for p in pb.getClosestPoints(body, other, d, physicsClientId=cid):
-                    if self._contact_collides(p[1], p[3], p[2], p[4], p[8]):
-                        return True
-        for att in self.attachments:
-            for p in pb.getClosestPoints(att.body, self.robot, d, physicsClientId=cid):
-                if self._contact_collides(p[1], p[3], p[2], p[4], p[8]):
-                    return True
-        return False
+        hits: list[Hit] = []
+        queries = [((self.robot, self.robot, d, la, lb), True) for la, lb in self.self_pairs]
+        movers = (self.robot, *(att.body for att in self.attachments))
+        queries += [((body, other, d), False) for body in movers for other in self.obstacles]
+        queries += [((att.body, self.robot, d), False) for att in self.attachments]
+        for args, self_pair in queries:
+            for p in pb.getClosestPoints(*args, physicsClientId=cid):
+                hit = (p[1], p[3], p[2], p[4], p[8])
+                if (p[8] < d if self_pair else self._contact_collides(*hit)) and (keep is None or keep(hit)):
+                    hits.append(hit)
+                    if first:
+                        return hits
+        return hits
+
+    def contacts(self, first: bool = False, keep: Keep | None = None) -> list[Hit]:
+        """The colliding pairs in the robot's current state, by this checker's method, as (body a,
+        link a, body b, link b, distance); ``keep`` drops hits, ``first`` stops at the first kept."""
+        if self.before_check is not None:
+            self.before_check(self.method)
+        return self._hits(first, keep)
+
+    def _hits(self, first: bool, keep: Keep | None) -> list[Hit]:
+        return (self._broadphase_hits if self.method == BROADPHASE else self._pairwise_hits)(first, keep)
 
     def in_collision(self, q: np.ndarray) -> bool:
         t0 = time.perf_counter()
@@ -151,7 +172,7 @@ class CollisionChecker:
         if self.before_check is not None:
             self.before_check(self.method)
         self.set_state(q)
-        hit = self.collides_broadphase() if self.method == BROADPHASE else self.collides_pairwise()
+        hit = bool(self._hits(True, None))
         self.seconds += time.perf_counter() - t0
         return hit
 

@@ -3,8 +3,7 @@
 This is the entry point the executor calls per motion segment; each step's wall time is kept
 so benchmarks can split planning into solve / simplify / timing. Planning and the blend's
 re-check move the robot through the states they test; when ``is_valid`` is a checker that moves
-a robot (it has ``current_state()`` and ``set_state(q)``, as CollisionChecker and
-WorldQueryChecker do) the robot is put back where it was before the call returns or raises.
+a robot (it has ``current_state()`` and ``set_state(q)``, as CollisionChecker does) the robot is put back where it was before the call returns or raises.
 """
 
 from __future__ import annotations

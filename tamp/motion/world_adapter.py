@@ -1,59 +1,47 @@
-"""``is_valid`` callables for the simulator world (scenes.world.World): arm and base, with what it holds.
+"""The one collision checker (:class:`tamp.motion.collision.CollisionChecker`) on the simulator world.
 
-Two adapters that must agree (the benchmark and tests/motion check it):
-- :func:`world_query_checker` wraps the world's own one-pass query
-  (``scenes.world_collision.is_collision_free``), with names to ignore;
-- :func:`world_checker` builds this package's :class:`CollisionChecker` from the world's client,
-  robot, self-collision pairs and grasp (broadphase or pairwise; supports a positive clearance).
-Both use the world's collision-filter modes as the world does ('query' for one broadphase pass,
-'physics' for per-pair queries); the held bodies follow the TCP with their current offsets.
+- :func:`world_checker`: ``is_valid(q)`` for the arm or the base of a ``scenes.world.World``'s
+  robot, with the world's self-collision pairs and what it holds (broadphase or pairwise; supports
+  a positive clearance and allowed pairs);
+- :func:`collisions` / :func:`is_collision_free`: the colliding pairs by name (``robot:<link>``,
+  an object id, 'table', 'cabinet', 'floor') in a given robot configuration, with names or name
+  pairs to ignore; the same checker underneath.
+The checker switches the world's collision-filter mode as the world does ('query' for one
+broadphase pass, 'physics' for per-pair queries); held bodies follow the TCP with their current
+offsets. ``python -m tamp.motion.world_adapter`` times physics and both collision methods.
 """
 
 from __future__ import annotations
 
-import time
 from collections.abc import Iterable
+from dataclasses import dataclass
 
-import numpy as np
 import pybullet as pb
 
-from tamp.motion.collision import BROADPHASE, Attachment, CollisionChecker, attachment_offset
+from tamp.motion.collision import (
+    BROADPHASE,
+    PAIRWISE,
+    Attachment,
+    CollisionChecker,
+    Hit,
+    attachment_offset,
+)
 
-WORLD_TOLERANCE = 1e-4  # m: the world query's penetration allowance; world_checker matches it by default
-
-
-class WorldQueryChecker:
-    """``is_valid(q)`` from the world's own collision query; counts checks and their wall time."""
-
-    def __init__(self, world, group: str = "arm", ignore: Iterable = ()) -> None:
-        from scenes.world_collision import is_collision_free
-
-        if group not in ("arm", "base"):
-            raise ValueError(f"group {group!r}: use 'arm' or 'base'")
-        self.world, self.group, self.ignore = world, group, tuple(ignore)
-        self._free = is_collision_free
-        self.checks, self.seconds = 0, 0.0
-
-    def __call__(self, q: np.ndarray) -> bool:
-        t0 = time.perf_counter()
-        self.checks += 1
-        kw = {"arm": q} if self.group == "arm" else {"base": q}
-        free = bool(self._free(self.world, ignore=self.ignore, **kw))
-        self.seconds += time.perf_counter() - t0
-        return free
-
-    def current_state(self) -> np.ndarray:
-        """The checked group's joint positions now (to put the robot back after planning)."""
-        return self.world.robot.arm_q() if self.group == "arm" else self.world.robot.base_pose()
-
-    def set_state(self, q: np.ndarray) -> None:
-        """Move the checked group (and what the robot holds) to ``q`` without physics."""
-        self.world.set_robot(**{self.group: np.asarray(q, dtype=float)})
+WORLD_TOLERANCE = 1e-4  # m of penetration before a contact counts as a collision
+ROBOT = "robot"
 
 
-def world_query_checker(world, group: str = "arm", ignore: Iterable = ()) -> WorldQueryChecker:
-    """The world's collision query as ``is_valid``; ``ignore``: names or (name, name) pairs."""
-    return WorldQueryChecker(world, group, ignore)
+@dataclass(frozen=True)
+class Contact:
+    """A colliding pair (names sorted: a < b): ``robot:<link>``, an object id, 'table', 'cabinet', 'floor'."""
+
+    a: str
+    b: str
+    distance: float
+
+    @classmethod
+    def of(cls, a: str, b: str, distance: float) -> Contact:
+        return cls(a, b, distance) if a <= b else cls(b, a, distance)
 
 
 def held_attachments(world) -> list[Attachment]:
@@ -107,3 +95,81 @@ def world_checker(
 
     return CollisionChecker(world.client, robot.body, joints, obstacles, world.self_collision_pairs,
                             held_attachments(world), clearance, method, pairs, use_world_masks)
+
+
+def _name(world, body: int, link: int) -> str:
+    if body == world.robot.body:
+        return f"{ROBOT}:{world.robot.link_name[link]}"
+    return world.body_names[body]
+
+
+def _ignore_sets(ignore: Iterable) -> tuple[set[str], set[frozenset[str]]]:
+    """(names, name pairs) to leave out: a string ignores every contact of that name."""
+    names, pairs = set(), set()
+    for item in ignore:
+        if isinstance(item, str):
+            names.add(item)
+        else:
+            pairs.add(frozenset(item))
+    return names, pairs
+
+
+def collisions(
+    world, *, base=None, arm=None, gripper: float | None = None, ignore: Iterable = (),
+    tolerance: float = WORLD_TOLERANCE, first: bool = False, method: str = BROADPHASE,
+) -> list[Contact]:
+    """Colliding pairs in the given robot configuration (None keeps the current one).
+
+    ``ignore`` holds names or (name, name) pairs to leave out, e.g. ``[("plate_0", "table")]``
+    while lifting plate_0 off the table. With ``first`` the search stops at the first hit;
+    ``method`` is the checker's (broadphase, or pairwise for cross-checking).
+    """
+    if base is not None or arm is not None or gripper is not None:
+        world.set_robot(base=base, arm=arm, gripper=gripper)
+    names, pairs = _ignore_sets(ignore)
+
+    def named(hit: Hit) -> tuple[str, str]:
+        return _name(world, hit[0], hit[1]), _name(world, hit[2], hit[3])
+
+    def keep(hit: Hit) -> bool:
+        na, nb = named(hit)
+        return na not in names and nb not in names and frozenset((na, nb)) not in pairs
+
+    hits = world_checker(world, clearance=-tolerance, method=method).contacts(first=first, keep=keep)
+    return [Contact.of(*named(h), float(h[4])) for h in hits]
+
+
+def is_collision_free(world, *, base=None, arm=None, gripper: float | None = None,
+                      ignore: Iterable = (), tolerance: float = WORLD_TOLERANCE) -> bool:
+    """True when :func:`collisions` finds nothing (stops at the first hit)."""
+    return not collisions(world, base=base, arm=arm, gripper=gripper, ignore=ignore, tolerance=tolerance, first=True)
+
+
+def main() -> None:
+    """Print physics and collision-check speed on a generated 15-object scene (docs/world.md)."""
+    import time
+
+    import numpy as np
+
+    from scenes.layout_sim import generate_sim_scene
+    from scenes.world import World
+
+    with World(generate_sim_scene(15, 6, 0)) as world:
+        world.step(100)
+        t = time.perf_counter()
+        world.step(1000)
+        print(f"physics: {1000 / (time.perf_counter() - t):.0f} steps/s (15 objects + robot, 1 kHz, 100 iterations)")
+        rng = np.random.default_rng(0)
+        lim = world.config.arm
+        qs = [rng.uniform(lim.position_min, lim.position_max) for _ in range(500)]
+        answers, seconds = {}, {}
+        for method in (BROADPHASE, PAIRWISE):
+            t = time.perf_counter()
+            answers[method] = [{(c.a, c.b) for c in collisions(world, arm=q, method=method)} for q in qs]
+            seconds[method] = (time.perf_counter() - t) / len(qs)
+        agree = sum(x == y for x, y in zip(answers[BROADPHASE], answers[PAIRWISE], strict=True))
+        print(f"collision query: {seconds[BROADPHASE] * 1e6:.0f} us/state one pass, "
+              f"{seconds[PAIRWISE] * 1e6:.0f} us/state per pair, agreeing on {agree}/{len(qs)} random arm states")
+
+if __name__ == "__main__":
+    main()

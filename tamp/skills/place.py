@@ -157,7 +157,7 @@ def _to(support: str) -> str:
 
 def release_width(world, oid: str, open_width: float) -> float:
     """The widest opening (up to ``open_width``) at which the fingers touch nothing but ``oid``."""
-    from scenes.world_collision import is_collision_free
+    from tamp.motion.world_adapter import is_collision_free
 
     now = world.robot.gripper_width()
     widths = np.linspace(open_width, min(now + 0.006, open_width), 6)

@@ -1,11 +1,13 @@
-"""The world's own collision query and this package's checkers agree on the simulator world."""
+"""The one collision checker on the simulator world: is_valid callables and the named queries agree,
+by both methods, on free and colliding states, held objects included."""
 
 import numpy as np
 import pytest
 
 from robots.config import arm_limits
+from scenes.layout_sim import scene_from_categories
 from tamp.motion.planning import first_invalid_on_path, plan_joint_path, seed_planners
-from tamp.motion.world_adapter import world_checker, world_query_checker
+from tamp.motion.world_adapter import collisions, is_collision_free, world_checker
 
 
 @pytest.fixture(scope="module")
@@ -18,14 +20,30 @@ def world():
     w.close()
 
 
-def test_three_checkers_agree_on_random_states(world):
+def _named_query(world, group="arm"):
+    """``is_valid`` from the named query (the same checker, built per call)."""
+    return lambda q: is_collision_free(world, **{group: q})
+
+
+def test_checkers_and_the_named_query_agree_on_random_states(world):
     lim = arm_limits()
     states = np.random.default_rng(5).uniform(lim.position_min, lim.position_max, (120, 7))
-    checks = [world_query_checker(world), world_checker(world), world_checker(world, method="pairwise")]
+    checks = [_named_query(world), world_checker(world), world_checker(world, method="pairwise")]
     answers = np.array([[c(q) for q in states] for c in checks])
     assert (answers == answers[0]).all()
     assert 5 < answers[0].sum() < 115
+    for q in states[:60]:  # the same colliding pairs by name, one pass or per pair
+        fast = {(c.a, c.b) for c in collisions(world, arm=q)}
+        assert fast == {(c.a, c.b) for c in collisions(world, arm=q, method="pairwise")}
     world.set_robot(arm=world.config.home)
+    assert is_collision_free(world)
+    # drive the deck into the table: the base collides with it
+    bad = world.robot.base_pose() + np.array([0.0, 0.3, 0.0])
+    found = {(c.a, c.b) for c in collisions(world, base=bad)}
+    assert ("robot:base_link", "table") in found and len(found) > 1
+    assert not is_collision_free(world, base=bad, ignore=[("robot:base_link", "table")])  # the others remain
+    assert is_collision_free(world, base=bad, ignore=sorted(found))
+    world.reset()
 
 
 def test_held_object_is_checked_and_stale_checkers_refuse(world):
@@ -41,14 +59,14 @@ def test_held_object_is_checked_and_stale_checkers_refuse(world):
         held = world_checker(world)
         with pytest.raises(RuntimeError, match="make a new world_checker"):
             before(home)
-        assert held(home) and world_query_checker(world)(home)
+        assert held(home) and _named_query(world)(home)
         from robots.ik import solve_ik
 
         target = world.robot.tcp_transform()
         target[:3, 3] = (world.robot.base_pose()[0], -0.2, world.layout.table.height + 0.04)
         low = solve_ik(target, world.robot.base_pose(), world.config.arm, seeds=[home]).q
         # the hand stays 4 cm above the table, the object hanging 5 cm below the TCP does not
-        assert not held(low) and not world_query_checker(world)(low)
+        assert not held(low) and not _named_query(world)(low)
         assert not world_checker(world, method="pairwise")(low)
         assert world_checker(world, allowed=[(oid, "table")])(low)
         world.detach()
@@ -65,7 +83,7 @@ def test_held_object_is_checked_and_stale_checkers_refuse(world):
 def test_plan_in_the_world_is_free_when_rechecked_by_the_world(world):
     seed_planners(99)
     lim = arm_limits()
-    check, reference = world_checker(world, clearance=0.005), world_query_checker(world)
+    check, reference = world_checker(world, clearance=0.005), world_checker(world, method="pairwise")
     rng = np.random.default_rng(1)
     while True:
         a, b = rng.uniform(lim.position_min, lim.position_max, (2, 7))
@@ -76,8 +94,7 @@ def test_plan_in_the_world_is_free_when_rechecked_by_the_world(world):
     world.set_robot(arm=world.config.home)
 
 
-@pytest.mark.parametrize("make_checker", [world_checker, world_query_checker])
-def test_planned_motions_leave_the_robot_where_it_was(world, make_checker):
+def test_planned_motions_leave_the_robot_where_it_was(world):
     """Planning and the blend re-check move the robot through checked states; the pipeline puts it back."""
     from robots.config import base_limits
     from tamp.motion.pipeline import plan_timed_base_motion, plan_timed_joint_motion
@@ -85,7 +102,7 @@ def test_planned_motions_leave_the_robot_where_it_was(world, make_checker):
 
     seed_planners(7)
     lim = arm_limits()
-    check = make_checker(world)
+    check = world_checker(world)
     rng = np.random.default_rng(3)
     while True:
         a, b = rng.uniform(lim.position_min, lim.position_max, (2, 7))
@@ -100,8 +117,34 @@ def test_planned_motions_leave_the_robot_where_it_was(world, make_checker):
         plan_timed_joint_motion(a, np.full(7, 9.0), check, lim)
     np.testing.assert_array_equal(world.robot.arm_q(), a)
     world.set_robot(arm=world.config.home)
-    bcheck = make_checker(world, "base")
+    bcheck = world_checker(world, "base")
     goal = base0 + np.array([0.3, -0.2, 0.5])
     plan_timed_base_motion(base0, goal, bcheck, base_limits(), ((-5.0, 5.0), (-5.0, 5.0)))
     np.testing.assert_allclose(world.robot.base_pose(), base0, atol=1e-12)
     world.reset()
+
+
+def test_held_objects_are_in_the_collision_model():
+    from scenes.world import World
+    from scenes.world_physics import settle
+
+    with World(scene_from_categories(["cup"], 0, "held")) as world:
+        settle(world, 0.05)
+        cup = world.object_pose("cup_0")
+        tcp = world.robot.tcp_transform()
+        world.set_object_pose("cup_0", tcp @ np.array([[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0.02], [0, 0, 0, 1.0]]))
+        world.attach("cup_0", riders=[])
+        assert is_collision_free(world)  # hand and fingers touching what they hold do not count
+        q = world.robot.arm_q()
+        hit = None
+        for dq2 in np.linspace(0, 1.5, 80):  # lean forward until the held cup meets the table
+            contacts = collisions(world, arm=q + np.array([0, dq2, 0, 0, 0, 0, 0]))
+            if contacts:
+                hit = contacts
+                break
+        assert hit is not None and any("cup_0" in (c.a, c.b) for c in hit)
+        assert not is_collision_free(world, ignore=["floor"]) and is_collision_free(world, ignore=["cup_0"])
+        world.detach()
+        world.set_object_pose("cup_0", cup)
+        world.set_robot(arm=q)
+        assert is_collision_free(world)

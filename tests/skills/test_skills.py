@@ -7,9 +7,9 @@ import pybullet as pb
 import pytest
 
 from scenes.world import World
-from scenes.world_collision import collisions
 from tamp.execution.motion_steps import StepRunner
 from tamp.grasps import place_on_object
+from tamp.motion.world_adapter import collisions
 from tamp.skills import Command, Infeasible, MotionPlanner, drive, pick, place
 from tamp.skills.command import Attach, Close, Motion
 

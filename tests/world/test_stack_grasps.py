@@ -5,11 +5,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from scenes.world_collision import is_collision_free
 from scenes.world_physics import close_gripper, settle
 from tamp.execution.checks import rider_poses, stack_intact_records
 from tamp.execution.motion_steps import StepRunner
 from tamp.grasps import grasps_for, place_on_object
+from tamp.motion.world_adapter import is_collision_free
 from tamp.scene import load_scene
 from tamp.skills import Command, MotionPlanner, drive, pick
 from tamp.skills.command import Motion
