@@ -15,10 +15,17 @@ from tamp.motion.pipeline import (
     plan_timed_cartesian_motion,
     plan_timed_joint_motion,
 )
+from tamp.motion.planning import PlanningFailure
 from tamp.motion.world_kinematics import WorldKinematics
 from tamp.skills.command import KINEMATIC, PHYSICS, Motion
 
 BASE_MARGIN = 1.0  # m of free floor around the table and cabinet for base planning
+
+
+class RiderSlip(PlanningFailure):
+    """No timing of an arm motion keeps friction-held riders on the held object."""
+
+    reason = "riders would slide"
 
 
 class MotionPlanner:
@@ -54,6 +61,7 @@ class MotionPlanner:
         start = self.world.robot.arm_q()
         m = plan_timed_joint_motion(start, np.asarray(goal, dtype=float), is_valid, self.limits, kind,
                                     self.planner, self.time_limit, blended=(mode == KINEMATIC))
+        m = self._rider_timed(m, mode)
         self.world.set_robot(arm=m.trajectory.q[-1])
         return Motion("arm", kind, m, label, mode, phase)
 
@@ -63,8 +71,31 @@ class MotionPlanner:
         start = self.world.robot.arm_q()
         k = self.kinematics
         m = plan_timed_cartesian_motion(start, target, k.fk, k.ik_step, is_valid, self.limits, kind)
+        m = self._rider_timed(m, mode)
         self.world.set_robot(arm=m.trajectory.q[-1])
         return Motion("arm", kind, m, label, mode, phase)
+
+    def _rider_timed(self, m, mode: str):
+        """``m`` re-timed (stop at waypoints, slowed) so friction-held riders stay on the held
+        object (tamp.motion.carry_limits.time_arm_carry); unchanged without riders. Raises RiderSlip.
+
+        Full-speed arm motions flung riders off: a plate's transfer above its slot slid its bowl
+        30 mm onto the fingers (generated scene n12 H4 seed 8305)."""
+        from dataclasses import replace
+
+        from robots.kinematics import tcp_transform
+        from tamp.motion.carry_limits import carry_limit_of, time_arm_carry
+
+        carry = carry_limit_of(self.world) if mode == PHYSICS and self.friction_limited else None
+        if carry is None:
+            return m
+        base, tcp_to_object = self.world.robot.base_pose(), self.world.grasp.tcp_to_object
+        try:
+            traj = time_arm_carry(m.path.waypoints, self.limits, carry,
+                                  lambda q: tcp_transform(q, base) @ tcp_to_object)
+        except ValueError as exc:
+            raise RiderSlip(f"{m.kind}: {exc}") from exc
+        return replace(m, trajectory=traj)
 
     def drive(self, goal: np.ndarray, is_valid, label: str, mode: str = KINEMATIC,
               phase: str = "main") -> Motion | None:

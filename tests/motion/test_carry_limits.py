@@ -97,3 +97,46 @@ def test_a_generous_limit_leaves_the_blend_as_it_is():
     plain = time_blended(PATH, lim)
     assert tr.samples == plain.samples
     np.testing.assert_array_equal(tr.q, plain.q)
+
+
+# --- arm motions with riders: the held object's friction demand ------------------------------
+def _held_pose(tilt_gain: float = 0.0):
+    """A held object 0.8 m out along joint 1's lever (turning joint 1 swings it), tilted by
+    ``tilt_gain`` x joint 2."""
+    from robots.kinematics import rot_z
+
+    def pose(q):
+        out = np.eye(4)
+        out[:3, :3] = rot_z(q[0])[:3, :3]
+        c, s = np.cos(tilt_gain * q[1]), np.sin(tilt_gain * q[1])
+        out[:3, :3] = out[:3, :3] @ np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
+        out[:3, 3] = (0.8 * np.cos(q[0]), 0.8 * np.sin(q[0]), 0.5 + 0.1 * q[2])
+        return out
+    return pose
+
+
+def test_arm_carry_timing_keeps_the_riders_demand_within_the_limit_and_is_slower_than_full_speed():
+    from tamp.motion.carry_limits import held_object_demand, time_arm_carry
+    from tamp.motion.limits import arm_limits
+
+    lim = arm_limits()
+    path = np.zeros((3, 7))
+    path[1, 0], path[2, 0], path[2, 2] = 0.3, 0.5, -0.5  # swing, then swing and lower
+    carry = CarryLimit((0.8, 0.0), 1.8)
+    fast = time_stop_at_waypoints(path, lim)
+    assert held_object_demand(fast, _held_pose())[0] > carry.max_acceleration  # full speed flings them
+    slow = time_arm_carry(path, lim, carry, _held_pose())
+    peak, static = held_object_demand(slow, _held_pose())
+    assert peak <= carry.max_acceleration and static == pytest.approx(0.0, abs=1e-9)
+    assert slow.duration > fast.duration
+    assert np.allclose(slow.q[-1], path[-1]) and "riders' demand" in slow.note
+
+
+def test_arm_carry_timing_refuses_a_path_that_tilts_the_held_object():
+    from tamp.motion.carry_limits import time_arm_carry
+    from tamp.motion.limits import arm_limits
+
+    path = np.zeros((2, 7))
+    path[1, 1] = 0.3  # tilts the held object by 0.3 rad: g sin(0.3) = 2.9 m/s^2 at rest
+    with pytest.raises(ValueError, match="tilts"):
+        time_arm_carry(path, arm_limits(), CarryLimit((0.8, 0.0), 1.8), _held_pose(tilt_gain=1.0))
