@@ -47,7 +47,7 @@ def add_run_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--timeout", type=float, help="seconds per task; a task past it is killed and recorded 'timeout'")
     p.add_argument("--seed", type=SEED, default=0, help="base seed; each task's seed derives from it, the scene and the method")
     p.add_argument("--planner", default="RRTConnect", help="OMPL planner for arm and base motions")
-    p.add_argument("--time-limit", type=float, default=1.0, help="seconds per planning attempt")
+    p.add_argument("--time-limit", type=float, default=1.0, help="planning budget per attempt in seconds (10,000 validity checks per second)")
     p.add_argument("--time-model", help="a tamp calibrate model: grouping optimises it and planned times use it")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 

@@ -32,7 +32,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                        help="random arm (start, goal) pairs per scene whose straight line collides (planner work)")
     bench.add_argument("--planner", default="RRTConnect")
     bench.add_argument("--time-limit", type=float_flag(0.0, 600.0, lo_open=True), default=1.0,
-                       help="seconds per planner attempt (0 < t <= 600)")
+                       help="planning budget per attempt in seconds, counted as 10,000 validity checks per second (0 < t <= 600)")
     bench.add_argument("--export", type=output_dir, metavar="DIR", help="write every timed arm trajectory in the export formats")
     bench.add_argument("-o", "--output", type=output_file, help="write the JSON summary here (stdout if omitted)")
     bench.set_defaults(func=_bench)

@@ -31,7 +31,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=SEED, default=0, help="seed for the grouping method and the motion planner")
     p.add_argument("--planner", default="RRTConnect", help="OMPL planner for arm and base motions")
     p.add_argument("--time-limit", type=float_flag(0.0, 600.0, lo_open=True), default=1.0,
-                   help="seconds per planning attempt (0 < t <= 600)")
+                   help="planning budget per attempt in seconds, counted as 10,000 validity checks per second so results do not depend on the load (0 < t <= 600)")
     p.add_argument("--report", type=output_file, help="write the ExecutionReport JSON here (atomically)")
     p.add_argument("--export", type=output_dir, metavar="DIR",
                    help="write every trajectory (JSON + 1 kHz CSV) and the event list here")

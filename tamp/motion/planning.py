@@ -2,7 +2,7 @@
 
 Planners take an ``is_valid(q) -> bool`` callable, so they run against any collision model (the
 PyBullet world, a test's analytic obstacle). Joint-space arm paths and SE(2) base paths share one
-pipeline. Failures are explicit exceptions (invalid start, invalid goal, no path in time); an
+pipeline. Failures are explicit exceptions (invalid start, invalid goal, no path within the budget); an
 approximate OMPL solution is never returned. OMPL objects live only inside these functions.
 """
 
@@ -230,6 +230,25 @@ def _plan(
     raise NoPathError(last_error, attempts * len(valid_goals), check.calls)
 
 
+CHECKS_PER_SECOND = 10_000  # validity checks one second of planning budget buys (~100 us each here)
+WALL_BACKSTOP = 10.0  # x the budget's seconds: the wall-clock limit behind it (pathologically slow checks)
+TIMED_PLANNERS = ("PRM", "PRMstar")  # grow their roadmap in a second thread: a Python condition would deadlock
+
+
+def _budget(check: _CountingCheck, seconds: float, t0: float, planner: str):
+    """Stop a solve after ``seconds`` x CHECKS_PER_SECOND validity checks, not after wall time: the
+    same seed then gives the same paths however loaded the machine is (a time limit made a hard
+    query's outcome depend on the load). A wall-clock backstop of WALL_BACKSTOP x ``seconds`` stays.
+    :data:`TIMED_PLANNERS` keep OMPL's wall-clock limit (their results depend on the load)."""
+    from ompl import base as ob
+
+    if planner in TIMED_PLANNERS:
+        return ob.timedPlannerTerminationCondition(seconds)
+    stop_at = check.calls + max(1, int(seconds * CHECKS_PER_SECOND))
+    deadline = t0 + WALL_BACKSTOP * seconds
+    return ob.PlannerTerminationCondition(lambda: check.calls >= stop_at or time.perf_counter() > deadline)
+
+
 def _ompl_solve(space, start, goal, goal_index, check, planner, time_limit, attempts, resolution, simplify):
     from ompl import geometric as og
     from ompl import util as ou
@@ -246,18 +265,19 @@ def _ompl_solve(space, start, goal, goal_index, check, planner, time_limit, atte
     ss.setStartAndGoalStates(s0, s1)
     ss.setPlanner(_make_planner(planner, si))
     solve_s, limit, tries = 0.0, float(time_limit), 0
-    while tries < attempts:  # each retry continues the same search with twice the time
+    while tries < attempts:  # each retry continues the same search with twice the budget
         tries += 1
         t0 = time.perf_counter()
-        ss.solve(limit)
+        ss.solve(_budget(check, limit, t0, planner))
         solve_s += time.perf_counter() - t0
         if ss.haveExactSolutionPath():
             break
         limit *= 2.0
     if not ss.haveExactSolutionPath():
         raise NoPathError(
-            f"{planner} found no exact path in {attempts} attempt(s), {solve_s:.2f} s in total "
-            f"(last limit {limit / 2:.2f} s)", attempts, check.calls,
+            f"{planner} found no exact path in {attempts} attempt(s), {check.calls} validity checks and "
+            f"{solve_s:.2f} s in total (last budget {limit / 2:.2f} s = {int(limit / 2 * CHECKS_PER_SECOND)} checks)",
+            attempts, check.calls,
         )
     path = ss.getSolutionPath()
     t0 = time.perf_counter()
@@ -355,12 +375,18 @@ def plan_base_path(
     return PlannedPath(path, result.stats)
 
 
+YAW_LIMIT_SLACK = 1e-6  # rad: float rounding at a yaw limit (a drive to 2 pi left the base reading 2 pi + 3e-9)
+
+
 def _plan_bounded_yaw(q0, goal, is_valid, xy, yaw_bounds, planner, time_limit, attempts, resolution,
                       simplify) -> PlannedPath:
     """(x, y, yaw) planning with yaw a bounded joint: the goal's equivalent yaws inside the bounds are
     the goals, the shortest turn first, so the path is continuous from the real start and never
     passes the joint's limits."""
     lo, hi = (float(b) for b in yaw_bounds)
+    if lo - YAW_LIMIT_SLACK <= q0[2] <= hi + YAW_LIMIT_SLACK:  # a base that ended on its limit reads a hair past it
+        q0 = q0.copy()
+        q0[2] = min(max(q0[2], lo), hi)
     if not lo <= q0[2] <= hi:
         raise InvalidStartError(f"start yaw {q0[2]:.4f} is outside the base yaw limits [{lo:.4f}, {hi:.4f}]")
     goals = []

@@ -161,3 +161,44 @@ def test_same_seed_same_paths_across_processes():
     first, second = (json.loads(r.stdout) for r in runs)
     assert first == second
     assert first[0] != first[1]  # the second plan in a process draws new samples
+
+
+_LOADED = """
+import json, sys, time, numpy as np
+from tamp.motion.planning import plan_joint_path, NoPathError
+from tamp.motion.limits import franka_datasheet_limits
+L = franka_datasheet_limits(); mid = (L.position_min + L.position_max) / 2
+slow = float(sys.argv[1])
+def ok(q):
+    if slow:
+        time.sleep(slow)  # a machine loaded so much that each check takes this long
+    return bool(not 0.2 < np.linalg.norm(q - (mid + d)) < 0.4)  # the goal inside a closed shell
+d = np.zeros(7); d[0] = 1.5
+try:
+    plan_joint_path(mid - d, mid + d, ok, (L.position_min, L.position_max), seed=77, time_limit=0.02, attempts=2)
+except NoPathError as e:
+    print(json.dumps(e.checks))
+"""
+
+
+def test_planning_budget_counts_checks_not_seconds_so_a_loaded_machine_gives_the_same_outcome():
+    from tamp.motion.planning import CHECKS_PER_SECOND
+
+    quiet, loaded = (json.loads(subprocess.run([sys.executable, "-c", _LOADED, s], capture_output=True, text=True,
+                                               check=True).stdout) for s in ("0", "0.0002"))
+    assert quiet == loaded  # the same search, however long each check took
+    assert quiet >= 0.02 * 3 * CHECKS_PER_SECOND  # 1x then 2x the budget was searched
+
+
+def test_a_base_that_ended_on_its_yaw_limit_can_drive_again():
+    # a drive to yaw 2 pi left the base reading 2 pi + 3e-9 (generated scene n9 H5 seed 8305): every
+    # later drive was refused as an invalid start
+    lo, hi = -2 * np.pi, 2 * np.pi
+    start = np.array([0.0, 0.0, hi + 3e-9])
+    pts = plan_base_path(start, np.array([1.0, 0.0, -0.2]), lambda s: True, ((-4, 4), (-3, 3)),
+                         yaw_bounds=(lo, hi)).waypoints
+    assert pts[0, 2] == hi and pts[:, 2].max() <= hi
+    assert pts[-1, 2] == pytest.approx(-0.2 + 2 * np.pi)
+    with pytest.raises(InvalidStartError):  # a real violation is still refused
+        plan_base_path(np.array([0.0, 0.0, hi + 1e-3]), np.zeros(3), lambda s: True, ((-4, 4), (-3, 3)),
+                       yaw_bounds=(lo, hi))
