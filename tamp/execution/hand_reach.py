@@ -5,7 +5,11 @@ needs the hand: its fingers hold the object just below its top and reach ``FINGE
 the palm, and the palm (20 cm across) cannot go below the supporter's rim. So j can be placed in a
 recessed i only when j's top, resting inside i, ends within ``FINGER_REACH - PALM_MARGIN`` of i's
 rim. This drops, e.g., a salad plate, saucer or small bowl into a 14 cm pot (a cup or mug stays
-allowed); every plate-in-plate and bowl-in-bowl edge stays. ``tamp run`` applies it; the paper's
+allowed); every plate-in-plate and bowl-in-bowl edge stays. A stack must also stay together when
+carried: a rectangular object in a round well whose diagonal is wider than the well's floor rests
+on the sloping wall by its corners and slides off (a box on a pot slid 27.9 mm in a carry within
+the friction limit, generated scene n9 H5 seed 8302), so those edges go too (:func:`sits_flat`:
+no box on a plate or a pot, no sponge on a saucer). ``tamp run`` applies both; the paper's
 abstract benchmarks (Tables I-III) use the rule base as is.
 """
 
@@ -33,6 +37,15 @@ def hand_can_place(lower: str, upper: str, rest: RestHeights) -> bool:
     return bool(palm - PALM_MARGIN >= low.height)
 
 
+def sits_flat(lower: str, upper: str) -> bool:
+    """False when a rectangular ``upper`` in a round recessed ``lower`` is too wide, by its diagonal,
+    for the well's floor (``top_size``): it would rest on the sloping wall by its corners."""
+    low, up = CATALOGUE[lower], CATALOGUE[upper]
+    if low.top_surface != "recessed" or up.shape != "box":
+        return True
+    return bool(np.hypot(up.size[0], up.size[1]) <= low.top_size)
+
+
 def restrict_to_hand(scene: Scene, relations: Relations) -> tuple[Relations, list[tuple[str, str]]]:
     """``relations`` without the support edges the hand cannot build, and those edges (lower, upper).
 
@@ -44,12 +57,14 @@ def restrict_to_hand(scene: Scene, relations: Relations) -> tuple[Relations, lis
     try:
         for i, j in zip(*np.nonzero(s), strict=True):
             lo, up = scene.objects[i], scene.objects[j]
-            if lo.category in CATALOGUE and up.category in CATALOGUE and not hand_can_place(lo.category, up.category, rest):
+            if lo.category in CATALOGUE and up.category in CATALOGUE and not (
+                    hand_can_place(lo.category, up.category, rest) and sits_flat(lo.category, up.category)):
                 s[i, j] = 0
                 removed.append((lo.id, up.id))
     finally:
         rest.close()
     if not removed:
         return relations, removed
-    note = f"hand reach: removed {len(removed)} support edge(s) the hand cannot build (too deep in a container)"
+    note = (f"hand reach: removed {len(removed)} support edge(s) the hand cannot build (too deep in a container) "
+            "or that would rest on a well's sloping wall")
     return Relations.from_arrays(s, list(relations.semantic), relations.oracle, [*relations.notes, note]), removed

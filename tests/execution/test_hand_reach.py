@@ -73,3 +73,31 @@ def test_tamp_run_plans_never_put_a_salad_plate_into_a_pot(capsys):
     for group in plan.groups:
         assert ("pot_0", "salad_plate_0") not in list(zip(group, group[1:], strict=False))
     assert "pot_0 > salad_plate_0" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("lower", "upper", "ok"),
+    [
+        ("pot", "box", False),  # 25 cm diagonal on a 22 cm well floor: the corners rest on the wall
+        ("plate", "box", False),
+        ("saucer", "sponge", False),
+        ("large_plate", "box", True),  # 27 cm floor: the box lies flat
+        ("bowl", "sponge", True),
+        ("tray", "box", True),  # flat tops: no wall
+        ("pot", "salad_plate", True),  # round objects fit by their diameter (the rule base's check)
+    ],
+)
+def test_sits_flat(lower, upper, ok):
+    from tamp.execution.hand_reach import sits_flat
+
+    assert sits_flat(lower, upper) is ok
+
+
+def test_restrict_drops_a_box_on_a_pot_that_the_rule_base_allows():
+    scene = scene_from_categories(["pot", "box", "large_plate"])
+    rel = get_relations(scene)
+    ids = scene.ids
+    assert rel.support_array()[ids.index("pot_0"), ids.index("box_0")] == 1
+    restricted, removed = restrict_to_hand(scene, rel)
+    assert ("pot_0", "box_0") in removed and ("large_plate_0", "box_0") not in removed
+    assert restricted.support_array()[ids.index("large_plate_0"), ids.index("box_0")] == 1

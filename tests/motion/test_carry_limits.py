@@ -116,8 +116,8 @@ def _held_pose(tilt_gain: float = 0.0):
 
 
 def test_arm_carry_timing_keeps_the_riders_demand_within_the_limit_and_is_slower_than_full_speed():
+    from robots.config import arm_limits
     from tamp.motion.carry_limits import held_object_demand, time_arm_carry
-    from tamp.motion.limits import arm_limits
 
     lim = arm_limits()
     path = np.zeros((3, 7))
@@ -133,8 +133,8 @@ def test_arm_carry_timing_keeps_the_riders_demand_within_the_limit_and_is_slower
 
 
 def test_arm_carry_timing_refuses_a_path_that_tilts_the_held_object():
+    from robots.config import arm_limits
     from tamp.motion.carry_limits import time_arm_carry
-    from tamp.motion.limits import arm_limits
 
     path = np.zeros((2, 7))
     path[1, 1] = 0.3  # tilts the held object by 0.3 rad: g sin(0.3) = 2.9 m/s^2 at rest

@@ -166,8 +166,8 @@ def test_same_seed_same_paths_across_processes():
 _LOADED = """
 import json, sys, time, numpy as np
 from tamp.motion.planning import plan_joint_path, NoPathError
-from tamp.motion.limits import franka_datasheet_limits
-L = franka_datasheet_limits(); mid = (L.position_min + L.position_max) / 2
+from robots.config import arm_limits
+L = arm_limits(); mid = (L.position_min + L.position_max) / 2
 slow = float(sys.argv[1])
 def ok(q):
     if slow:
