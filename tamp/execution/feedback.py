@@ -15,7 +15,11 @@ time its extra motions took):
 - ``transport`` fails (no place in the slot from the real state): another slot;
 - an object that still cannot be picked when retried is *given up*: the run delivers everything
   else, and the report names it and why (the run is not a success).
-Execution errors (a physics event that did not happen as planned) and failed checks still stop the run.
+A failed physics check is answered too: a ``stack`` whose object did not come to rest on its support
+is recovered (the object left where it fell if it stands on the table, else taken off and put back;
+the edge forbidden, the rest regrouped); a failed check on a stack already held or in its slot
+stays a failure of the run, which goes on delivering the rest. Execution errors (a physics event
+that did not happen as planned: fingers closing on nothing, a stack that is not the plan's) stop the run.
 """
 
 from __future__ import annotations
@@ -162,11 +166,27 @@ class FeedbackLoop:
                 return self._stop(Failure(index, action.kind, exc.object_id or (action.objects[0] if action.objects else ""),
                                           exc.stage, exc.reason), queue)
             ok = all(c.ok for c in checks)
-            self._record(index, action, start, ok, checks)
-            if not ok:
-                bad = next(c for c in checks if not c.ok)
-                return self._stop(Failure(index, action.kind, bad.object_id, f"{bad.kind} check",
-                                          "; ".join(bad.reasons) or "check failed"), queue)
+            if ok:
+                self._record(index, action, start, ok, checks)
+                continue
+            bad = next(c for c in checks if not c.ok)
+            failure = Failure(index, action.kind, bad.object_id, f"{bad.kind} check", "; ".join(bad.reasons) or "check failed")
+            if action.kind == "stack":  # the object is not where it was put: take it back, forbid the edge, regroup
+                self._record(index, action, start, False, checks, replanned=True)
+                try:
+                    queue = self._recover_stack(action, failure, queue, index)
+                except (SkillFailure, ExecutionError) as exc:
+                    return self._stop(failure if isinstance(exc, SkillFailure) else
+                                      Failure(len(self.state.records), action.kind, exc.object_id or bad.object_id,
+                                              exc.stage, exc.reason), queue)
+                continue
+            self._record(index, action, start, False, checks)
+            if action.kind in ("grasp_stack", "transport", "place"):
+                # a stack already in the hand or in its slot: the failure stands (the run is not a
+                # success) but the rest of the scene is still delivered; the final checks judge it
+                self.state.failures.append(failure)
+                continue
+            return self._stop(failure, queue)
         return self.state
 
     def _stop(self, failure: Failure, queue: list[Action]) -> RunState:
@@ -248,6 +268,31 @@ class FeedbackLoop:
         else:
             remedy, detail = self._give_up_or_defer(oid, f, index, "stack")
         return self._regroup_after(f, action, index, partial, remedy, detail, cost)
+
+    def _recover_stack(self, action: Action, failure: Failure, queue: list[Action], index: int) -> list[Action]:
+        """A ``stack`` whose rest check failed (the object slid or toppled after release): the object
+        is left where it fell when it stands upright on the table, else taken off its support and put
+        back where it stood (given up if even that has no command); the edge is forbidden and what is
+        left is regrouped, as for a skill failure."""
+        from tamp.execution.checks import rest_record
+
+        oid, below = action.objects[0], action.target
+        group = self._group_of(action, queue)
+        partial = group[: group.index(below) + 1]
+        why = Infeasible("place", f"{oid} did not come to rest on {below}: {failure.reason}", (oid,))
+        cost = 0.0
+        if rest_record(self.world, oid, "table").ok:
+            remedy, detail = "forbid_edge", f"{oid} stands on the table where it fell; {below} > {oid} forbidden"
+        else:
+            try:
+                cost = self._remedy("unstack", (oid,), below, lambda: self.ex.unstack(oid, below))
+                remedy, detail = "unstack", f"{oid} taken off {below} and put back; {below} > {oid} forbidden"
+            except SkillFailure as f:
+                self._give_up(oid, f"it did not come to rest on {below} and cannot be picked again: "
+                                   f"{f.infeasible.message()}", index, "stack")
+                remedy, detail = "give_up", f"{oid} given up (toppled)"
+        self.forbidden.add((below, oid))
+        return self._regroup_after(SkillFailure("stack", why), action, index, partial, remedy, detail, cost)
 
     def _give_up_or_defer(self, oid: str, f: SkillFailure, index: int, kind: str) -> tuple[str, str]:
         """An object no skill could pick: given up if it was already retried, else deferred behind the others."""

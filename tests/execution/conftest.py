@@ -2,7 +2,7 @@
 
 from scenes.layout_sim import scene_from_categories
 
-STACK_SCENE = ("tray", "saucer", "sponge", "towel")
+STACK_SCENE = ("tray", "saucer", "cup", "towel")  # a sponge no longer lies on a saucer (hand_reach.sits_flat)
 
 
 def sim_scene(categories, seed=0, name="exec_test"):

@@ -55,3 +55,46 @@ def test_an_unreachable_object_is_given_up_and_everything_else_delivered(tmp_pat
     assert ok == {"cup_0", "saucer_0"}
     assert any(r["remedy"] == "give_up" for r in report["replans"])
     assert "failure: action" in capsys.readouterr().err
+
+
+def test_an_object_that_slides_off_its_support_after_release_is_recovered_and_the_run_succeeds(monkeypatch):
+    """Fault injection: right after the first stack's release the object is pushed off its support
+    onto free table (as a slide off would leave it). The rest check fails, the task layer leaves it
+    where it fell (upright on the table), forbids the edge and regroups: everything is delivered."""
+    import numpy as np
+
+    from tamp.execution import actions
+    from tamp.execution.checks import rest_record
+
+    real_stack = actions.ActionExecutor.stack
+    pushed: list[str] = []
+
+    def stack_then_slide(self, action):
+        checks = real_stack(self, action)
+        if pushed:
+            return checks
+        oid = action.objects[0]
+        w = self.world
+        t = w.layout.table
+        others = np.array([w.object_pose(o)[:2, 3] for o in w.objects if o != oid])
+        spots = [(t.center[0] + fx * (t.size[0] / 2 - 0.15), t.center[1] + fy * (t.size[1] / 2 - 0.15))
+                 for fx in np.linspace(-1, 1, 9) for fy in (-1.0, 0.0, 1.0)]
+        free = max(spots, key=lambda p: np.linalg.norm(others - np.asarray(p), axis=1).min())
+        pose = w.object_pose(oid).copy()
+        pose[:3, 3] = (free[0], free[1], w.support_surface("table"))
+        w.objects[oid].set_pose(w.client, pose)
+        w.step(200)
+        pushed.append(oid)
+        return [rest_record(w, oid, action.target)]
+
+    monkeypatch.setattr(actions.ActionExecutor, "stack", stack_then_slide)
+    scene = sim_scene(["tray", "saucer", "cup"])
+    report = execute_scene(scene, RunOptions(method="heuristic", progress=False))
+    (oid,) = pushed
+    first = next(a for a in report.actions if a.kind == "stack")
+    assert first.replanned and not first.success and not all(c.ok for c in first.checks)
+    recovery = [r for r in report.replans if r.trigger == "stack" and oid in r.objects]
+    assert recovery and "stands on the table where it fell" in recovery[0].detail
+    assert report.success, [f.message() for f in report.failures]
+    assert sorted(o for g in report.groups for o in g) == sorted(scene.ids)
+    assert np.all([c.ok for c in report.final_checks])
