@@ -7,7 +7,7 @@ constraint was made after the fingers closed in physics), so a stack ends centre
 grasp's few millimetres of slip. Backtracks over base poses (a matched one that keeps the arm as it
 is, then stepped back from the furniture, the current one, the standing poses near the target) x
 place yaws (``yaws``); with friction-held riders only bases where the hand moves at most
-``RIDER_TRANSFER`` relative to the base, and only the yaw that keeps the wrist; each IK-feasible
+``RIDER_TRANSFER`` relative to the base, the yaw that keeps the wrist first; each IK-feasible
 candidate is planned whole inside ``World.saved()``: drive (arm as it is, or tucked when the
 lifted arm would sweep over the table), transfer above the place pose, lower, detach, open to the
 widest free width, settle, retreat back along the approach, transit home. The drive (and its
@@ -30,8 +30,9 @@ from tamp.skills.planner import MotionPlanner
 
 SETTLE_S = 0.4  # s of physics after each release
 MATCHED_BACKOFFS = (0.0, 0.05, 0.10, 0.15, 0.20, 0.30)  # m: the matched base, then stepped back from the furniture
-RIDER_TRANSFER = 0.25  # m: with riders on board, the farthest the hand may move relative to the base
+RIDER_TRANSFER = 0.6  # m: with riders on board, the farthest the hand may move relative to the base (its timing keeps them: MotionPlanner._rider_timed)
 CARRY = "carry"
+NEIGHBOUR_CLEARANCE = 0.008  # m a placed object keeps from other objects on the table or in the cabinet
 
 
 def place(world, mp: MotionPlanner, target: np.ndarray, support: str, surface: str, *, open_width: float,
@@ -42,7 +43,7 @@ def place(world, mp: MotionPlanner, target: np.ndarray, support: str, surface: s
     stand ('table' or 'cabinet'); ``open_width``: the grasp's opening width (the release opens up
     to it). ``free_yaw`` (a round object): each base first tries the yaw that keeps the object as
     it is relative to the base (the wrist need not turn), then ``yaws``; with riders on board only
-    that yaw (or, for a rectangle, the nearest of ``yaws``). ``max_bases``: try only
+    that yaw (or, for a rectangle, ``yaws`` nearest first). ``max_bases``: try only
     the first standing poses (a look-ahead from a pick).
     """
     if world.grasp is None:
@@ -69,8 +70,9 @@ def place(world, mp: MotionPlanner, target: np.ndarray, support: str, surface: s
         for base in bases[:None if max_bases is None else max_bases + len(near_matched) - 1]:
             keep = yaw_of(held) + base[2] - base0[2]
             ordered = sorted(yaws, key=lambda y, k=keep: abs(np.angle(np.exp(1j * (y - k)))))
-            if riders:  # turning the wrist far flings friction-held riders off: the nearest yaw only
-                ordered = [keep] if free_yaw else ordered[:1]
+            if riders:  # a round stack keeps its yaw (the wrist need not turn); a rectangle tries the
+                # nearest yaw first: the others turn the wrist, timed so the riders stay (MotionPlanner._rider_timed)
+                ordered = [keep] if free_yaw else ordered
             candidates += [(base, y) for y in ([keep] if free_yaw and not riders else []) + ordered]
         base_ok = mp.checker("base")
         for base, yaw in candidates:
@@ -94,6 +96,9 @@ def place(world, mp: MotionPlanner, target: np.ndarray, support: str, surface: s
             q_place = mp.ik(tcp, [q_pre], near, attempts=1)
             if q_place is None or np.abs(q_place - q_pre).max() > 1.0:
                 why["place: no collision-free IK near the pose above"] += 1
+                continue
+            if support in ("table", "cabinet") and _crowded(world, base, q_place, (oid, *riders)):
+                why[f"place: a neighbour within {NEIGHBOUR_CLEARANCE * 1000:.0f} mm"] += 1
                 continue
             with world.saved():
                 world.set_robot(base=base0, arm=arm0, gripper=width0)
@@ -143,6 +148,27 @@ def _plan(world, mp: MotionPlanner, oid: str, support: str, base, q_pre, tcp, op
         why[f"{stage}: {exc.reason}"] += 1
         return None
     return steps
+
+
+def _crowded(world, base, q_place, held: tuple[str, ...]) -> bool:
+    """Would the held object (or a rider) stand within :data:`NEIGHBOUR_CLEARANCE` of another object
+    at the place configuration? Grazing a neighbour on the way down drags it along in physics (a
+    tray placed at 90 deg in its slot slid down a mug's side and pushed it 39 mm: generated scene
+    n12 H4 seed 9102, where a touching-only check passed)."""
+    from tamp.motion.collision import PAIRWISE
+    from tamp.motion.world_adapter import world_checker
+
+    with world.saved():
+        world.set_robot(base=base, arm=q_place)
+        bodies = {o: world.objects[o].body for o in world.objects}
+        mine = {bodies[o] for o in held}
+        others = {b for o, b in bodies.items() if o not in held}
+        checker = world_checker(world, "arm", clearance=NEIGHBOUR_CLEARANCE, method=PAIRWISE)  # closest points: a gap, not only contacts
+
+        def neighbour(hit) -> bool:
+            return (hit[0] in mine and hit[2] in others) or (hit[2] in mine and hit[0] in others)
+
+        return bool(checker.contacts(first=True, keep=neighbour))
 
 
 def _base_frame(base) -> np.ndarray:

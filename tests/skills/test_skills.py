@@ -90,3 +90,37 @@ def test_a_feasible_command_is_planned_without_moving_anything(far_world):
     d = drive(world, mp, goal, "test drive")
     assert isinstance(d, Command) and _state(world, ids=["saucer_0"]) == before
     np.testing.assert_allclose(d.steps[-1].motion.trajectory.q[-1], goal, atol=1e-9)
+
+
+def test_a_place_that_would_graze_a_neighbour_is_refused(far_world):
+    """A touching-only check let a tray slide down a mug's side in its slot and drag it along; the
+    place skill keeps NEIGHBOUR_CLEARANCE from other objects on a surface."""
+    from tamp.grasps import place_on_surface
+    from tamp.skills.place import NEIGHBOUR_CLEARANCE
+
+    world = far_world
+    mp = MotionPlanner(world)
+    snap0 = world.snapshot()
+    cmd = pick(world, mp, "saucer_0")
+    assert isinstance(cmd, Command), cmd
+    StepRunner(world).execute(cmd)
+    world.collision_mode("query")
+    cup = world.object_pose("cup_0")[:2, 3]
+    radii = 0.032 + 0.075  # the cup at its foot (it tapers) and the saucer at its rim
+    h = world.layout.table.height
+    try:
+        for gap, ok in ((0.003, False), (0.06, True)):
+            assert (gap > NEIGHBOUR_CLEARANCE) is ok
+            outs = []
+            for d in ((1, 0), (-1, 0), (0, 1)):  # beside the cup on three sides
+                target = place_on_surface(cup[0] + d[0] * (radii + gap), cup[1] + d[1] * (radii + gap), h)
+                outs.append(place(world, mp, target, "table", "table", open_width=cmd.grasp.width, yaws=[0.0],
+                                  free_yaw=True))
+            if ok:
+                assert any(outs), [o.message() for o in outs]
+            else:
+                assert not any(outs)
+                assert any("a neighbour within" in r for o in outs for r, _ in o.counts), [o.message() for o in outs]
+    finally:
+        world.detach()
+        world.restore(snap0)
