@@ -22,6 +22,7 @@ blended within the base's limits and slows it where the held point's peak is abo
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -169,44 +170,52 @@ def carry_limit_of(world) -> CarryLimit | None:
 ARM_STRIDE = 4  # samples between the held object's poses for the finite-difference acceleration (4 ms)
 MAX_CARRY_TILT = 0.5  # share of the limit the held object's tilt alone may use (the rest is for motion)
 
+PosesAt = Callable[[np.ndarray], list[np.ndarray]]  # arm joints -> 4x4 world poses of the stack's objects
 
-def held_object_demand(traj: TimedTrajectory, object_pose, stride: int = ARM_STRIDE) -> tuple[float, float]:
-    """(peak, static) friction demand (m/s^2) on riders of an object held along an arm trajectory.
 
-    ``object_pose(q)`` is the held object's 4x4 world pose at arm joints ``q``. A rider slides when
-    its support's horizontal acceleration plus the downhill pull of a tilted support
+class RiderSlipError(RuntimeError):
+    """No timing of an arm path keeps friction-held riders on the object below them."""
+
+
+def held_object_demand(traj: TimedTrajectory, poses_at: PosesAt, stride: int = ARM_STRIDE) -> tuple[float, float]:
+    """(peak, static) friction demand (m/s^2) on the riders of a stack held along an arm trajectory.
+
+    ``poses_at(q)`` gives the 4x4 world poses, at arm joints ``q``, of the points to watch: the
+    held object and each rider (a rider off the wrist's axis feels a turn's acceleration). A rider
+    slides when its support's horizontal acceleration plus the downhill pull of a tilted support
     (``g sin(tilt)``) exceeds what friction gives, which grows with the support's upward
     acceleration (``mu (g + a_z)``); the demand is that sum divided by ``1 + a_z / g``, comparable with
-    :class:`CarryLimit`'s ``max_acceleration``. ``static`` is the tilt term alone (time cannot slow it)."""
+    :class:`CarryLimit`'s ``max_acceleration``, the worst over the watched points. ``static`` is the
+    tilt term alone (time cannot slow it)."""
     idx = np.unique(np.r_[np.arange(0, traj.samples, stride), traj.samples - 1])
-    poses = np.array([object_pose(traj.q[k]) for k in idx])
-    tilt = np.sin(np.arccos(np.clip(poses[:, 2, 2], -1.0, 1.0))) * G
+    poses = np.array([poses_at(traj.q[k]) for k in idx])  # (samples, points, 4, 4)
+    tilt = np.sin(np.arccos(np.clip(poses[:, :, 2, 2], -1.0, 1.0))) * G
     static = float(tilt.max())
     if len(idx) < 3:
         return static, static
-    p, t = poses[:, :3, 3], idx * traj.dt
+    p, t = poses[:, :, :3, 3], idx * traj.dt
     v = np.gradient(p, t, axis=0)
     a = np.gradient(v, t, axis=0)
-    demand = (np.hypot(a[:, 0], a[:, 1]) + tilt) / np.maximum(0.05, 1.0 + a[:, 2] / G)
+    demand = (np.hypot(a[..., 0], a[..., 1]) + tilt) / np.maximum(0.05, 1.0 + a[..., 2] / G)
     return float(demand.max()), static
 
 
-def time_arm_carry(path: np.ndarray, limits: JointLimits, carry: CarryLimit, object_pose,
+def time_arm_carry(path: np.ndarray, limits: JointLimits, carry: CarryLimit, poses_at: PosesAt,
                    dt: float = DT) -> TimedTrajectory:
     """Stop-at-waypoint arm timing slowed in time until the riders' friction demand
-    (:func:`held_object_demand`) is within ``carry``; raises ValueError when the held object tilts
-    so far along the path that no timing keeps them (the path itself must change)."""
+    (:func:`held_object_demand`) is within ``carry``; raises RiderSlipError when the held stack
+    tilts so far along the path that no timing keeps them (the path itself must change)."""
     scale = 1.0
     for _ in range(2 * RESCALE_ROUNDS + 1):
         traj = time_stop_at_waypoints(path, limits if scale == 1.0 else limits.scaled(scale), dt)
-        peak, static = held_object_demand(traj, object_pose)
+        peak, static = held_object_demand(traj, poses_at)
         if static > MAX_CARRY_TILT * carry.max_acceleration:
-            raise ValueError(f"the held object tilts {np.degrees(np.arcsin(min(1.0, static / G))):.1f} deg "
-                             f"on the way: its riders would slide")
+            raise RiderSlipError(f"the held object tilts {np.degrees(np.arcsin(min(1.0, static / G))):.1f} deg "
+                                 f"on the way: its riders would slide")
         if peak <= carry.max_acceleration:
             note = (f"carry: riders' demand {peak:.2f} m/s^2 (limit {carry.max_acceleration:.2f}), "
                     f"speed scale {scale:.3f}")
             return TimedTrajectory(traj.q, traj.dq, traj.ddq, traj.dt, traj.timing,
                                    "; ".join(x for x in (traj.note, note) if x), traj.waypoints, traj.requested)
         scale *= min(0.95, float(np.sqrt(max(1e-3, carry.max_acceleration - static) / max(1e-9, peak - static))))
-    raise ValueError(f"no arm timing keeps the riders within {carry.max_acceleration:.2f} m/s^2")
+    raise RiderSlipError(f"no arm timing keeps the riders within {carry.max_acceleration:.2f} m/s^2")

@@ -21,6 +21,7 @@ from tamp.motion.planning import (
     PlannedPath,
     PlanStats,
     UnreachablePoseError,
+    clamp_start,
     first_invalid_on_path,
 )
 
@@ -138,7 +139,7 @@ def cartesian_path(
     Raises InvalidStartError, UnreachablePoseError (no IK or a jump) or NoPathError (blocked).
     """
     low, high = (np.asarray(b, dtype=float) for b in bounds)
-    q0 = np.asarray(q_start, dtype=float)
+    q0 = clamp_start(np.asarray(q_start, dtype=float), low, high)
     calls = [0]
 
     def check(q: np.ndarray) -> bool:

@@ -128,6 +128,19 @@ def _in_bounds(q: np.ndarray, low: np.ndarray, high: np.ndarray) -> bool:
     return bool(np.all(q >= low) and np.all(q <= high))
 
 
+START_SLACK = 1e-3  # rad (or m): how far past a bound a measured start may read and still be planned from
+
+
+def clamp_start(q: np.ndarray, low: np.ndarray, high: np.ndarray) -> np.ndarray:
+    """``q`` clamped into the bounds when it lies at most START_SLACK outside them (a joint that
+    ended on its limit reads a hair past it after a physics motion: joint 7 at -2.8973 refused every
+    later arm motion on generated scene n12 H4 seed 9232); further out it is returned as it is."""
+    q = np.asarray(q, dtype=float)
+    if np.all(q >= low - START_SLACK) and np.all(q <= high + START_SLACK):
+        return np.clip(q, low, high)
+    return q
+
+
 @dataclass(frozen=True)
 class _Space:
     """How to build an OMPL space and move states between it and numpy."""
@@ -206,6 +219,7 @@ def _plan(
     check = _CountingCheck(is_valid)
     if planner not in PLANNERS:
         raise ValueError(f"planner {planner!r}: choose one of {', '.join(PLANNERS)}")
+    start = clamp_start(start, space.low, space.high)
     if not _in_bounds(start, space.low, space.high) or not check(start):
         where = "outside the bounds" if not _in_bounds(start, space.low, space.high) else "in collision"
         raise InvalidStartError(f"start {np.round(start, 4).tolist()} is {where}", 0, check.calls)

@@ -84,16 +84,22 @@ class MotionPlanner:
         from dataclasses import replace
 
         from robots.kinematics import tcp_transform
-        from tamp.motion.carry_limits import carry_limit_of, time_arm_carry
+        from tamp.motion.carry_limits import RiderSlipError, carry_limit_of, time_arm_carry
 
         carry = carry_limit_of(self.world) if mode == PHYSICS and self.friction_limited else None
         if carry is None:
             return m
-        base, tcp_to_object = self.world.robot.base_pose(), self.world.grasp.tcp_to_object
+        g = self.world.grasp
+        base = self.world.robot.base_pose()
+        offsets = [g.tcp_to_object, *g.riders.values()]  # the held object and each rider, from the TCP
+
+        def poses_at(q: np.ndarray) -> list[np.ndarray]:
+            tcp = tcp_transform(q, base)
+            return [tcp @ rel for rel in offsets]
+
         try:
-            traj = time_arm_carry(m.path.waypoints, self.limits, carry,
-                                  lambda q: tcp_transform(q, base) @ tcp_to_object)
-        except ValueError as exc:
+            traj = time_arm_carry(m.path.waypoints, self.limits, carry, poses_at)
+        except RiderSlipError as exc:
             raise RiderSlip(f"{m.kind}: {exc}") from exc
         return replace(m, trajectory=traj)
 

@@ -100,19 +100,27 @@ def test_a_generous_limit_leaves_the_blend_as_it_is():
 
 
 # --- arm motions with riders: the held object's friction demand ------------------------------
-def _held_pose(tilt_gain: float = 0.0):
-    """A held object 0.8 m out along joint 1's lever (turning joint 1 swings it), tilted by
-    ``tilt_gain`` x joint 2."""
+def _held_poses(tilt_gain: float = 0.0):
+    """A held object 0.8 m out along joint 1's lever (turning joint 1 swings it, joint 3 lowers
+    it), tilted by ``tilt_gain`` x joint 2, with a rider 0.1 m further out."""
     from robots.kinematics import rot_z
 
-    def pose(q):
+    def poses(q):
         out = np.eye(4)
         out[:3, :3] = rot_z(q[0])[:3, :3]
         c, s = np.cos(tilt_gain * q[1]), np.sin(tilt_gain * q[1])
         out[:3, :3] = out[:3, :3] @ np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
         out[:3, 3] = (0.8 * np.cos(q[0]), 0.8 * np.sin(q[0]), 0.5 + 0.1 * q[2])
-        return out
-    return pose
+        rider = out.copy()
+        rider[:3, 3] = (0.9 * np.cos(q[0]), 0.9 * np.sin(q[0]), 0.5 + 0.1 * q[2])
+        return [out, rider]
+    return poses
+
+
+def _analytic_demand(traj) -> float:
+    """The rider's (r = 0.9 m) demand from the trajectory's own joint velocities and accelerations."""
+    a_h = 0.9 * np.hypot(traj.ddq[:, 0], traj.dq[:, 0] ** 2)
+    return float((a_h / np.maximum(0.05, 1.0 + 0.1 * traj.ddq[:, 2] / G)).max())
 
 
 def test_arm_carry_timing_keeps_the_riders_demand_within_the_limit_and_is_slower_than_full_speed():
@@ -124,19 +132,22 @@ def test_arm_carry_timing_keeps_the_riders_demand_within_the_limit_and_is_slower
     path[1, 0], path[2, 0], path[2, 2] = 0.3, 0.5, -0.5  # swing, then swing and lower
     carry = CarryLimit((0.8, 0.0), 1.8)
     fast = time_stop_at_waypoints(path, lim)
-    assert held_object_demand(fast, _held_pose())[0] > carry.max_acceleration  # full speed flings them
-    slow = time_arm_carry(path, lim, carry, _held_pose())
-    peak, static = held_object_demand(slow, _held_pose())
+    peak_fast, _ = held_object_demand(fast, _held_poses())
+    assert peak_fast > carry.max_acceleration  # full speed flings them
+    assert peak_fast == pytest.approx(_analytic_demand(fast), rel=0.03)  # the finite differences are right
+    slow = time_arm_carry(path, lim, carry, _held_poses())
+    peak, static = held_object_demand(slow, _held_poses())
     assert peak <= carry.max_acceleration and static == pytest.approx(0.0, abs=1e-9)
+    assert _analytic_demand(slow) <= carry.max_acceleration * 1.02
     assert slow.duration > fast.duration
     assert np.allclose(slow.q[-1], path[-1]) and "riders' demand" in slow.note
 
 
 def test_arm_carry_timing_refuses_a_path_that_tilts_the_held_object():
     from robots.config import arm_limits
-    from tamp.motion.carry_limits import time_arm_carry
+    from tamp.motion.carry_limits import RiderSlipError, time_arm_carry
 
     path = np.zeros((2, 7))
     path[1, 1] = 0.3  # tilts the held object by 0.3 rad: g sin(0.3) = 2.9 m/s^2 at rest
-    with pytest.raises(ValueError, match="tilts"):
-        time_arm_carry(path, arm_limits(), CarryLimit((0.8, 0.0), 1.8), _held_pose(tilt_gain=1.0))
+    with pytest.raises(RiderSlipError, match="tilts"):
+        time_arm_carry(path, arm_limits(), CarryLimit((0.8, 0.0), 1.8), _held_poses(tilt_gain=1.0))

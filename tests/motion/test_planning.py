@@ -202,3 +202,15 @@ def test_a_base_that_ended_on_its_yaw_limit_can_drive_again():
     with pytest.raises(InvalidStartError):  # a real violation is still refused
         plan_base_path(np.array([0.0, 0.0, hi + 1e-3]), np.zeros(3), lambda s: True, ((-4, 4), (-3, 3)),
                        yaw_bounds=(lo, hi))
+
+
+def test_a_start_a_hair_past_a_joint_limit_is_planned_from_the_limit():
+    # after a physics lift joint 7 read a hair past -2.8973 and every later arm motion was refused
+    # (generated scene n12 H4 seed 9232)
+    start = GOAL.copy()
+    start[6] = BOUNDS[0][6] - 1e-6
+    res = plan_joint_path(start, START, lambda q: True, BOUNDS)
+    assert res.waypoints[0][6] == BOUNDS[0][6] and np.all(res.waypoints >= BOUNDS[0])
+    start[6] = BOUNDS[0][6] - 0.01  # really outside: refused
+    with pytest.raises(InvalidStartError, match="outside the bounds"):
+        plan_joint_path(start, START, lambda q: True, BOUNDS)
