@@ -124,6 +124,9 @@ def time_stop_at_waypoints(path: np.ndarray, limits: JointLimits, dt: float = DT
                            STOP_AT_WAYPOINTS, waypoints=pts, requested=STOP_AT_WAYPOINTS)
 
 
+VIA_MARGIN = 1e-9  # relative: via velocities stay this far inside the velocity limits
+
+
 def via_velocities(pts: np.ndarray, limits: JointLimits, scale: float = 1.0) -> np.ndarray:
     """Velocities to pass the interior waypoints with: along the corner's bisector, slower at sharp corners.
 
@@ -147,7 +150,11 @@ def via_velocities(pts: np.ndarray, limits: JointLimits, scale: float = 1.0) -> 
         speed = float(np.min(limits.velocity[moving] / mag[moving]))
         acc = float(np.min(limits.acceleration[moving] / mag[moving]))
         reach = np.sqrt(acc * min(la, lb))
-        vel[i] = t * scale * cos_half_sq * min(speed, reach)
+        # a hair inside the limits: on the binding axis t * speed can round past the limit and ruckig
+        # refuses the target ("target velocity -1.000000 ... undercuts its minimum velocity limit
+        # -1.000000": a crash on generated scene n12 H5 seed 9241)
+        cap = limits.velocity * (1.0 - VIA_MARGIN)
+        vel[i] = np.clip(t * scale * cos_half_sq * min(speed, reach), -cap, cap)
     return vel
 
 

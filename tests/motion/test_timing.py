@@ -141,3 +141,20 @@ def test_blended_base_timing_is_inside_the_base_limits_and_starts_and_ends_at_re
         assert tr.duration < stop.trajectory.duration
     else:
         assert tr.note  # a fallback says why
+
+
+def test_via_velocities_stay_strictly_inside_the_velocity_limits():
+    # t * speed on the binding axis rounded past the limit once and ruckig refused the blend with a
+    # RuckigError (a crash on generated scene n12 H5 seed 9241): vias keep a relative 1e-9 margin
+    from robots.config import base_limits
+    from tamp.motion.timing import VIA_MARGIN, time_blended, via_velocities
+
+    lim = base_limits()
+    rng = np.random.default_rng(5)
+    for _ in range(200):
+        pts = np.cumsum(rng.normal(0.0, 1.5, size=(5, 3)), axis=0)
+        pts[:, :2] += rng.choice([-1.0, 1.0], size=(5, 2)) * 1e-3
+        vias = via_velocities(pts, lim)
+        assert np.all(np.abs(vias) <= lim.velocity * (1 - VIA_MARGIN) + 1e-18)
+    square = np.array([[0.0, 0.0, 0.0], [2.0, 0.0, 0.0], [2.0, 2.0, 0.0], [0.0, 2.0, 0.0]])  # axis-aligned bisectors
+    assert time_blended(square, lim).duration > 0
