@@ -131,12 +131,12 @@ def _in_bounds(q: np.ndarray, low: np.ndarray, high: np.ndarray) -> bool:
 START_SLACK = 1e-3  # rad (or m): how far past a bound a measured start may read and still be planned from
 
 
-def clamp_start(q: np.ndarray, low: np.ndarray, high: np.ndarray) -> np.ndarray:
-    """``q`` clamped into the bounds when it lies at most START_SLACK outside them (a joint that
+def clamp_start(q: np.ndarray, low: np.ndarray, high: np.ndarray, slack: float = START_SLACK) -> np.ndarray:
+    """``q`` clamped into the bounds when it lies at most ``slack`` outside them (a joint that
     ended on its limit reads a hair past it after a physics motion: joint 7 at -2.8973 refused every
     later arm motion on generated scene n12 H4 seed 9232); further out it is returned as it is."""
     q = np.asarray(q, dtype=float)
-    if np.all(q >= low - START_SLACK) and np.all(q <= high + START_SLACK):
+    if np.all(q >= low - slack) and np.all(q <= high + slack):
         return np.clip(q, low, high)
     return q
 
@@ -398,9 +398,8 @@ def _plan_bounded_yaw(q0, goal, is_valid, xy, yaw_bounds, planner, time_limit, a
     the goals, the shortest turn first, so the path is continuous from the real start and never
     passes the joint's limits."""
     lo, hi = (float(b) for b in yaw_bounds)
-    if lo - YAW_LIMIT_SLACK <= q0[2] <= hi + YAW_LIMIT_SLACK:  # a base that ended on its limit reads a hair past it
-        q0 = q0.copy()
-        q0[2] = min(max(q0[2], lo), hi)
+    q0 = q0.copy()
+    q0[2] = clamp_start(q0[2:], np.array([lo]), np.array([hi]), YAW_LIMIT_SLACK)[0]  # a hair past its limit
     if not lo <= q0[2] <= hi:
         raise InvalidStartError(f"start yaw {q0[2]:.4f} is outside the base yaw limits [{lo:.4f}, {hi:.4f}]")
     goals = []
