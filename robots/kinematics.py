@@ -128,6 +128,15 @@ def arm_base_transform(base: np.ndarray | tuple[float, float, float]) -> np.ndar
     return base_transform(base) @ transform(None, MOUNT_XYZ)
 
 
+def shoulder_distance(base, xy) -> float:
+    """Horizontal distance from the arm's mount (panda_link0) at ``base`` = (x, y, yaw) to ``xy``:
+    how far the arm must reach to a point on a surface."""
+    c, s = np.cos(base[2]), np.sin(base[2])
+    mx, my = MOUNT_XYZ[0], MOUNT_XYZ[1]
+    sx, sy = base[0] + c * mx - s * my, base[1] + s * mx + c * my
+    return float(np.hypot(sx - float(xy[0]), sy - float(xy[1])))
+
+
 def joint_frames(q: np.ndarray, root: np.ndarray | None = None) -> list[np.ndarray]:
     """Poses of panda_link1..7 (after each joint's rotation) and the TCP, relative to ``root``."""
     rots, origins = chain(q)

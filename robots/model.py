@@ -144,7 +144,7 @@ class MobilePanda:
 
     def command_gripper(self, width: float, force: float = FINGER_FORCE) -> None:
         half = float(np.clip(width, 0.0, self.config.gripper.max_width)) / 2
-        speed = self.config.gripper.default_speed / 2
+        speed = self.config.gripper.max_speed / 2
         for j in self.finger_joints:
             pb.setJointMotorControl2(
                 self.body, j, pb.POSITION_CONTROL, targetPosition=half, force=force,

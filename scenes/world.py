@@ -401,7 +401,7 @@ class World:
         """Base poses (x, y, yaw) facing ``surface`` with the arm's shoulder abreast of ``xy``; nearest
         first. The table is reached from all four sides (its long sides and its ends), the cabinet
         from its open (-y) side only."""
-        from robots.kinematics import DECK_SIZE, MOUNT_XYZ
+        from robots.kinematics import DECK_SIZE, shoulder_distance
 
         furn = self.layout.table if surface == "table" else self.layout.cabinet
         back = DECK_SIZE[0] / 2 + BASE_STANDOFF
@@ -417,11 +417,4 @@ class World:
                 yaw = 0.0 if side < 0 else np.pi
                 for dy in offsets:
                     poses.append(np.array([edge + side * back, float(xy[1]) + dy, yaw]))
-        shoulder = np.array(MOUNT_XYZ[:2])
-
-        def reach(p: np.ndarray) -> float:
-            c, s = np.cos(p[2]), np.sin(p[2])
-            sh = p[:2] + np.array([c * shoulder[0] - s * shoulder[1], s * shoulder[0] + c * shoulder[1]])
-            return float(np.linalg.norm(sh - np.asarray(xy, dtype=float)))
-
-        return sorted(poses, key=reach)
+        return sorted(poses, key=lambda p: shoulder_distance(p, xy))

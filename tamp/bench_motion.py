@@ -145,7 +145,7 @@ def _apply(world, cmd, limits: JointLimits, blimits: JointLimits, records: list,
     from tamp.motion.export import GripperEvent
     from tamp.skills.command import Attach, Close, Detach, Motion, Open
 
-    speed = world.config.gripper.default_speed
+    speed = world.config.gripper.max_speed
     for step in cmd.steps:
         if isinstance(step, Motion):
             lim = blimits if step.group == "base" else limits

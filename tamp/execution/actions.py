@@ -26,7 +26,7 @@ from tamp.execution.motion_steps import ExecutionError, StepRunner
 from tamp.execution.report import CheckRecord
 from tamp.grasps import place_on_object, place_on_surface
 from tamp.skills import Command, Infeasible, MotionPlanner, drive, pick, place
-from tamp.skills.candidates import aligned_yaws
+from tamp.skills.candidates import aligned_yaws, shared_bases
 from tamp.skills.place import CARRY
 from tamp.task_plan import Action
 
@@ -84,8 +84,8 @@ class ActionExecutor:
                      label="back on the table")
 
     # --- running commands ---------------------------------------------------------------------
-    def _pick(self, kind: str, oid: str, riders=(), support: str = "table", then=None) -> Command:
-        cmd = pick(self.world, self.mp, oid, riders=tuple(riders), support=support, then=then)
+    def _pick(self, kind: str, oid: str, riders=(), support: str = "table", then=None, bases=None) -> Command:
+        cmd = pick(self.world, self.mp, oid, riders=tuple(riders), support=support, then=then, bases=bases)
         if not cmd:
             raise SkillFailure(kind, cmd)
         self.steps.execute(cmd)
@@ -106,7 +106,9 @@ class ActionExecutor:
     # --- the task plan's actions --------------------------------------------------------------
     def stack(self, action: Action) -> list[CheckRecord]:
         oid, below = action.objects[0], action.target
-        self._pick("stack", oid, then=lambda: self.place_on(oid, below, LOOK_AHEAD_BASES))
+        w = self.world
+        bases = shared_bases(w, w.object_pose(oid)[:2, 3], w.object_pose(below)[:2, 3], w.robot.base_pose())
+        self._pick("stack", oid, then=lambda: self.place_on(oid, below, LOOK_AHEAD_BASES), bases=bases)
         cmd = self.place_on(oid, below)  # from the measured grasp
         if not cmd:
             raise SkillFailure("stack", cmd, holding=True)

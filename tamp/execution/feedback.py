@@ -12,7 +12,9 @@ time its extra motions took):
 - ``grasp_stack`` fails: first *another slot* (the place after the grasp may be what fails), then
   *unstack* the top rider (put back where it stood, its edge forbidden, regrouped later), down to
   the bottom alone, which is deferred like b;
-- ``transport`` fails (no place in the slot from the real state): another slot;
+- ``transport`` fails (no place in the slot from the real state): another slot; when no free slot
+  takes the held stack, it is put back where its bottom stood and its top rider taken off (edge
+  forbidden, the rest delivered as it is, the others regrouped); a lone object is given up;
 - an object that still cannot be picked when retried is *given up*: the run delivers everything
   else, and the report names it and why (the run is not a success).
 A failed physics check is answered too: a ``stack`` whose object did not come to rest on its support
@@ -247,13 +249,34 @@ class FeedbackLoop:
         return next(a.objects for a in queue if a.kind == "grasp_stack" and a.group == action.group)
 
     def _answer(self, f: SkillFailure, action: Action, queue: list[Action], index: int) -> list[Action]:
-        inf = f.infeasible
         if action.kind == "stack":
             return self._answer_stack(f, action, queue, index)
         if action.kind == "grasp_stack":
             return self._answer_grasp_stack(f, action, queue, index)
-        # transport: no slot at all takes the held stack
-        raise ExecutionError(f"{action.kind}", action.objects[0], f"no free cabinet slot can take it: {inf.message()}")
+        return self._answer_transport(f, action, index)
+
+    def _answer_transport(self, f: SkillFailure, action: Action, index: int) -> list[Action]:
+        """No free slot takes the held stack (from where it was lifted): it is put back where its
+        bottom stood; then, as for a ``grasp_stack`` failure, its top rider is taken off (its edge
+        forbidden, the rest delivered as it is and the others regrouped), or a lone object is given up."""
+        bottom, riders = action.objects[0], list(action.objects[1:])
+        try:
+            cost = self._remedy("put_back", action.objects, "table", lambda: self.ex.put_back(bottom))
+        except ExecutionError as exc:
+            raise ExecutionError(action.kind, bottom, f"no free cabinet slot can take it "
+                                 f"({f.infeasible.message()}) and it cannot be put back: {exc.reason}") from None
+        if not riders:
+            self._give_up(bottom, f"it can be picked but no free cabinet slot can take it: {f.infeasible.message()}",
+                          index, "transport")
+            return self._regroup_after(f, action, index, (bottom,), "give_up",
+                                       f"{bottom} put back on the table and given up (no slot)", cost)
+        top = riders[-1]
+        below = riders[-2] if len(riders) > 1 else bottom
+        cost += self._remedy("unstack", (top,), below, lambda: self.ex.unstack(top, below))
+        self.forbidden.add((below, top))
+        return self._regroup_after(f, action, index, tuple(action.objects[:-1]), "put_back_unstack",
+                                   f"the stack put back on the table; {top} taken off {below} and put back; "
+                                   f"{below} > {top} forbidden", cost)
 
     def _answer_stack(self, f: SkillFailure, action: Action, queue: list[Action], index: int) -> list[Action]:
         oid, below = action.objects[0], action.target

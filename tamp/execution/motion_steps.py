@@ -82,7 +82,7 @@ class StepRunner:
     def _gripper_event(self, action: str, width: float, label: str, force: float | None = None) -> None:
         from tamp.motion.export import GripperEvent
 
-        speed = self.world.config.gripper.default_speed
+        speed = self.world.config.gripper.max_speed
         self.exports.append(GripperEvent(action, float(width), speed, force=force, label=label))
 
     # --- replay -----------------------------------------------------------------------------
@@ -160,7 +160,7 @@ class StepRunner:
     def open_to(self, width: float, label: str) -> None:
         """Open the fingers to ``width`` in physics, for the time the Franka Hand needs at its speed."""
         w = self.world
-        seconds = abs(width - w.robot.gripper_width()) / w.config.gripper.default_speed + 0.05
+        seconds = abs(width - w.robot.gripper_width()) / w.config.gripper.max_speed + 0.05
         w.command(gripper=width)
         self._advance(seconds)
         self._gripper_event("move", width, label)

@@ -9,8 +9,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from robots.kinematics import wrap_angle
+from robots.kinematics import shoulder_distance, wrap_angle
 
+REACH = 0.8  # m from the arm's mount to a point on the table within which a pick or place is tried without driving
 LIMIT_MARGIN = 0.01  # rad: grasp configurations keep this far inside the joint limits
 LIFT = 0.10  # m: straight up after grasping and above a place pose before descending
 
@@ -50,6 +51,35 @@ def base_candidates(world, xy, surface: str, current: np.ndarray) -> list[np.nda
     side = side_of(world, current)
     near.sort(key=lambda b: 0 if side_of(world, b) == side else 1)  # stable: nearest first within a side
     return unique([current, *near])
+
+
+AROUND_THE_TABLE = 2.0  # m added to a drive's estimate when it changes the side of the table (corners to go round)
+TURN_COST = 0.5  # m of driving one radian of turning is counted as
+
+
+def drive_estimate(world, a: np.ndarray, b: np.ndarray) -> float:
+    """A rough length (m) of driving from base ``a`` to ``b`` near the table, to order candidates."""
+    d = np.asarray(b, float) - np.asarray(a, float)
+    cost = float(np.hypot(d[0], d[1])) + TURN_COST * abs(wrap_angle(d[2]))
+    return cost + (AROUND_THE_TABLE if side_of(world, a) != side_of(world, b) else 0.0)
+
+
+def shared_bases(world, xy, then_xy, current: np.ndarray) -> list[np.ndarray]:
+    """Standing poses for a pick at ``xy`` followed by a place at ``then_xy`` on the table, cheapest
+    estimated driving first: a pose within :data:`REACH` of both costs the drive to it, any other
+    the drive to it plus the carry between the two points; so a stack is built without driving
+    between its pick and its place when a nearby pose serves both. The candidates are
+    :func:`base_candidates` for ``xy`` and the standing poses near the midpoint."""
+    xy, then_xy = np.asarray(xy, float), np.asarray(then_xy, float)
+    carry = float(np.linalg.norm(then_xy - xy))
+    middle = world.base_poses_near((xy + then_xy) / 2, "table")
+    candidates = unique([*base_candidates(world, xy, "table", current), *middle])
+
+    def cost(b: np.ndarray) -> float:
+        both = shoulder_distance(b, xy) <= REACH and shoulder_distance(b, then_xy) <= REACH
+        return drive_estimate(world, current, b) + (0.0 if both else carry)
+
+    return sorted(candidates, key=cost)  # stable: ties keep base_candidates' order
 
 
 def on_a_limit(world, q: np.ndarray, margin: float = LIMIT_MARGIN) -> bool:

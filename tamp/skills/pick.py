@@ -19,7 +19,7 @@ import numpy as np
 
 from tamp.grasps import Grasp, grasps_for
 from tamp.motion.planning import PlanningFailure
-from tamp.skills.candidates import LIFT, base_candidates, lifted, on_a_limit
+from tamp.skills.candidates import LIFT, base_candidates, lifted, on_a_limit, same_base
 from tamp.skills.command import KINEMATIC, PHYSICS, Attach, Close, Command, Infeasible, Open
 from tamp.skills.drive import tuck
 from tamp.skills.planner import MotionPlanner
@@ -122,8 +122,8 @@ def _look_ahead(world, mp: MotionPlanner, oid: str, riders, support: str, base, 
 def _plan(world, mp: MotionPlanner, oid: str, riders, support: str, base, g, q_pre, tcp, why: Counter):
     """The whole pick from the current state, or None (the reason counted in ``why``)."""
     stage = "tuck"
-    try:
-        steps = list(tuck(world, mp, f"tuck before driving to {oid}"))
+    try:  # the arm stays out (where the last place left it) when the base need not move
+        steps = [] if same_base(base, world.robot.base_pose()) else list(tuck(world, mp, f"tuck before driving to {oid}"))
         stage = "drive"
         m = mp.drive(base, mp.checker("base"), f"drive to {oid}")
         steps += [m] if m is not None else []

@@ -20,10 +20,10 @@ from collections import Counter
 
 import numpy as np
 
-from robots.kinematics import rot_z, transform, yaw_of
+from robots.kinematics import rot_z, shoulder_distance, transform, yaw_of
 from tamp.grasps import APPROACH_DISTANCE
 from tamp.motion.planning import PlanningFailure
-from tamp.skills.candidates import LIFT, base_candidates, lifted
+from tamp.skills.candidates import LIFT, REACH, base_candidates, lifted, unique
 from tamp.skills.command import KINEMATIC, PHYSICS, Command, Detach, Infeasible, Open, Settle
 from tamp.skills.drive import tuck
 from tamp.skills.planner import MotionPlanner
@@ -65,9 +65,10 @@ def place(world, mp: MotionPlanner, target: np.ndarray, support: str, surface: s
         candidates = []
         back = np.array([-np.cos(face), -np.sin(face), 0.0])  # away from the furniture
         near_matched = [matched + d * back for d in MATCHED_BACKOFFS]  # the arm reaches out a little
-        bases = [*near_matched, *base_candidates(world, target[:2, 3], surface, base0)]
+        stay = [base0] if shoulder_distance(base0, target[:2, 3]) <= REACH else []  # no drive at all
+        bases = unique([*stay, *near_matched, *base_candidates(world, target[:2, 3], surface, base0)])
         tcp_now = np.linalg.inv(_base_frame(base0)) @ world.robot.tcp_transform()
-        for base in bases[:None if max_bases is None else max_bases + len(near_matched) - 1]:
+        for base in bases[:None if max_bases is None else max_bases + len(near_matched) - 1 + len(stay)]:
             keep = yaw_of(held) + base[2] - base0[2]
             ordered = sorted(yaws, key=lambda y, k=keep: abs(np.angle(np.exp(1j * (y - k)))))
             if riders:  # a round stack keeps its yaw (the wrist need not turn); a rectangle tries the
@@ -102,7 +103,8 @@ def place(world, mp: MotionPlanner, target: np.ndarray, support: str, surface: s
                 continue
             with world.saved():
                 world.set_robot(base=base0, arm=arm0, gripper=width0)
-                steps = _plan(world, mp, oid, support, base, q_pre, tcp, open_width, mode, why)
+                steps = _plan(world, mp, oid, support, base, q_pre, tcp, open_width, mode, why,
+                              home=surface == "cabinet")
             if steps is not None:
                 return Command("place", (oid, *riders), tuple(steps), base=np.asarray(base, float),
                                place_pose=obj, support=support, expected_xy=expected_xy)
@@ -111,7 +113,10 @@ def place(world, mp: MotionPlanner, target: np.ndarray, support: str, surface: s
 
 
 def _plan(world, mp: MotionPlanner, oid: str, support: str, base, q_pre, tcp, open_width: float, mode: str,
-          why: Counter) -> list | None:
+          why: Counter, home: bool) -> list | None:
+    """The place's steps from the current state, or None (the reason counted in ``why``). ``home``:
+    end with the arm tucked (a place in the cabinet, before the drive back); a place on the table
+    leaves the arm where it retreated to, and the next skill tucks only if it drives."""
     stage = "drive"
     arm0 = world.robot.arm_q()
     try:
@@ -142,8 +147,9 @@ def _plan(world, mp: MotionPlanner, oid: str, support: str, base, q_pre, tcp, op
         stage = "retreat"
         back = world.robot.tcp_transform() @ transform(None, (0.0, 0.0, -APPROACH_DISTANCE))
         steps.append(mp.arm_line(back, mp.checker(allowed=[("robot", oid)]), "retreat", f"retreat from {oid}"))
-        stage = "home"
-        steps += tuck(world, mp, f"home after placing {oid}")
+        if home:
+            stage = "home"
+            steps += tuck(world, mp, f"home after placing {oid}")
     except PlanningFailure as exc:
         why[f"{stage}: {exc.reason}"] += 1
         return None

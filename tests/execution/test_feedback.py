@@ -98,3 +98,35 @@ def test_an_object_that_slides_off_its_support_after_release_is_recovered_and_th
     assert report.success, [f.message() for f in report.failures]
     assert sorted(o for g in report.groups for o in g) == sorted(scene.ids)
     assert np.all([c.ok for c in report.final_checks])
+
+
+def test_a_held_stack_no_slot_takes_is_put_back_unstacked_and_everything_delivered(monkeypatch):
+    """Fault injection: every transport of a stack with riders finds no slot (as when no free slot
+    takes a held box + sponge near a full cabinet). The task layer puts the held stack back where
+    its bottom stood, takes the top rider off, forbids that edge and regroups: all is delivered."""
+    import numpy as np
+
+    from tamp.execution import actions
+    from tamp.skills import Infeasible
+
+    real_transport = actions.ActionExecutor.transport
+    refused: list[tuple[str, ...]] = []
+
+    def no_slot_for_stacks(self, action, xy):
+        if len(action.objects) > 1:
+            refused.append(tuple(action.objects))
+            raise actions.SkillFailure("transport", Infeasible("place", "no base pose and yaw puts it in its "
+                                                               "cabinet slot (injected)", action.objects), holding=True)
+        return real_transport(self, action, xy)
+
+    monkeypatch.setattr(actions.ActionExecutor, "transport", no_slot_for_stacks)
+    scene = sim_scene(["saucer", "cup"])
+    report = execute_scene(scene, RunOptions(method="heuristic", progress=False))
+    assert refused and refused[0] == ("saucer_0", "cup_0")
+    (replan,) = [r for r in report.replans if r.remedy == "put_back_unstack"]
+    assert replan.trigger == "transport" and "saucer_0 > cup_0 forbidden" in replan.detail
+    remedies = [a.kind for a in report.actions if a.index > min(a.index for a in report.actions if a.replanned)]
+    assert remedies[:2] == ["put_back", "unstack"]
+    assert report.success, [f.message() for f in report.failures]
+    assert sorted(report.groups) == [("cup_0",), ("saucer_0",)]
+    assert np.all([c.ok for c in report.final_checks])

@@ -40,6 +40,25 @@ def test_full_run_succeeds_with_every_object_in_its_slot(run):
     assert not any("riders' demand" in s.fallback for a in report.actions if a.kind == "stack" for s in a.steps)
 
 
+def test_no_arm_motion_goes_home_and_straight_back_out(run):
+    """A place on the table leaves the arm where it retreated; it is tucked only before a drive
+    (or after a place in the cabinet, before the drive back), and a stack whose object and support
+    one standing pose reaches is built without driving between its pick and its place."""
+    _, report, _ = run
+    steps = [s for a in report.actions for s in a.steps]
+    motions = [s for s in steps if s.kind in ("base", "transit", "transfer", "approach", "retreat", "place")]
+    homes = [k for k, s in enumerate(motions) if s.label.startswith(("home after", "tuck"))]
+    assert homes
+    for k in homes:
+        nxt = motions[k + 1] if k + 1 < len(motions) else None
+        assert nxt is None or nxt.kind == "base", (motions[k].label, nxt.label)
+    stacks = [a for a in report.actions if a.kind == "stack"]
+    assert not any(s.label.startswith("home after") for a in stacks for s in a.steps)
+    for a in stacks:  # each stack is built from one standing pose: no drive between grasp and place
+        grasp = next(k for k, s in enumerate(a.steps) if s.kind == "gripper")
+        assert not any(s.kind == "base" for s in a.steps[grasp:]), [s.label for s in a.steps]
+
+
 def test_planned_total_equals_the_task_plan(run):
     scene, report, _ = run
     _, tp = plan_scene(scene, "heuristic", 0)

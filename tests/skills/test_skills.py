@@ -124,3 +124,25 @@ def test_a_place_that_would_graze_a_neighbour_is_refused(far_world):
     finally:
         world.detach()
         world.restore(snap0)
+
+
+def test_shared_bases_put_a_pose_that_reaches_pick_and_place_first(far_world):
+    """For a pick followed by a nearby place the first standing pose reaches both points; for
+    points farther apart than the arm reaches, no pose is counted as reaching both."""
+    import numpy as np
+
+    from robots.kinematics import shoulder_distance
+    from tamp.skills.candidates import REACH, shared_bases
+
+    w = far_world
+    t = w.layout.table
+    current = w.robot.base_pose()
+    edge = t.center[1] - t.size[1] / 2 + 0.2  # 20 cm in from a long side
+    a = np.array([t.center[0] - 0.15, edge])
+    b = np.array([t.center[0] + 0.15, edge])
+    first = shared_bases(w, a, b, current)[0]
+    assert shoulder_distance(first, a) <= REACH and shoulder_distance(first, b) <= REACH
+    far = np.array([t.center[0] + 1.8, edge])
+    bases = shared_bases(w, a, far, current)
+    assert not any(shoulder_distance(p, a) <= REACH and shoulder_distance(p, far) <= REACH for p in bases)
+    assert shoulder_distance(bases[0], a) <= shoulder_distance(bases[-1], a)
