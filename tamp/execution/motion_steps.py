@@ -74,7 +74,8 @@ class StepRunner:
         from tamp.motion.export import MotionSegment
 
         tr = step.motion.trajectory
-        lim = self.base_limits if step.group == "base" else self.limits
+        robot = self.base_limits if step.group == "base" else self.limits
+        lim = step.motion.limits or robot  # a slowed motion records the limits it was timed within
         self.exports.append(MotionSegment(EXPORT_KIND[step.kind], tr, lim, label=step.label))
         self.steps.append(StepRecord(step.kind, step.label, tr.duration, tr.timing, tr.requested, tr.note, step.mode,
                                      len(self.exports) - 1))

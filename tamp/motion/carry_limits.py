@@ -113,43 +113,53 @@ def _yaw_scaled(limits: JointLimits, s: float) -> JointLimits:
     return _axes_scaled(limits, s, (2,), velocity=True)
 
 
-def _within(timer, limits: JointLimits, carry: CarryLimit, scaler) -> tuple[TimedTrajectory, float, float] | None:
+def _within(timer, limits: JointLimits, carry: CarryLimit, scaler
+            ) -> tuple[TimedTrajectory, float, float, JointLimits] | None:
     """``timer(limits)`` slowed by ``scaler`` until the held point's peak is within ``carry``:
-    (trajectory, speed scale, peak), or None if :data:`RESCALE_ROUNDS` re-timings do not get there."""
+    (trajectory, speed scale, peak, the limits it was timed within), or None if
+    :data:`RESCALE_ROUNDS` re-timings do not get there."""
     scale = 1.0
     for _ in range(RESCALE_ROUNDS + 1):
-        traj = timer(limits if scale == 1.0 else scaler(limits, scale))
+        traj, used = timer(limits if scale == 1.0 else scaler(limits, scale))
         peak = float(held_point_acceleration(traj, carry.offset).max())
         if peak <= carry.max_acceleration:
-            return traj, scale, peak
+            return traj, scale, peak, used
         scale *= min(0.995, float(np.sqrt(carry.max_acceleration / peak)))
     return None
 
 
 def time_carry(path: np.ndarray, limits: JointLimits, carry: CarryLimit, is_valid: IsValid | None = None,
                resolution: float = 0.02, dt: float = DT) -> TimedTrajectory:
+    """:func:`carry_timing`'s trajectory."""
+    return carry_timing(path, limits, carry, is_valid, resolution, dt)[0]
+
+
+def carry_timing(path: np.ndarray, limits: JointLimits, carry: CarryLimit, is_valid: IsValid | None = None,
+                 resolution: float = 0.02, dt: float = DT) -> tuple[TimedTrajectory, JointLimits]:
     """The fastest of blended timing (:func:`tamp.motion.timing.time_blended`, with its re-checks and
     stop fallback) and stop-at-waypoint timing, each slowed (the turning only, the accelerations
-    only, or all axes in time) until the held point's peak acceleration is within ``carry``.
+    only, or all axes in time) until the held point's peak acceleration is within ``carry``; and
+    the slowed limits it was timed within (what an export records, so a re-timing starts from them).
     Stop timing slowed in time always gets there."""
     def blend(lim):
         traj = time_blended(path, lim, is_valid=is_valid, resolution=resolution, dt=dt)
         if traj.fell_back and "breaks a limit" in traj.note:  # often by a rounding hair at this scale:
-            traj = time_blended(path, lim.scaled(0.998), is_valid=is_valid, resolution=resolution, dt=dt)
-        return traj
+            lim = lim.scaled(0.998)
+            traj = time_blended(path, lim, is_valid=is_valid, resolution=resolution, dt=dt)
+        return traj, lim
 
     def stop(lim):
-        return time_stop_at_waypoints(path, lim, dt)
+        return time_stop_at_waypoints(path, lim, dt), lim
 
     tries = [(blend, _yaw_scaled), (blend, _acceleration_scaled), (blend, _uniform_scaled),
              (stop, _acceleration_scaled), (stop, _uniform_scaled)]
     options = [o for o in (_within(t, limits, carry, sc) for t, sc in tries) if o is not None]
     if not options:  # pragma: no cover - stop timing slowed uniformly scales its accelerations exactly
         raise RuntimeError(f"no base timing keeps the held point within {carry.max_acceleration} m/s^2")
-    traj, scale, peak = min(options, key=lambda o: o[0].samples)
+    traj, scale, peak, used = min(options, key=lambda o: o[0].samples)
     note = f"carry: held point peak {peak:.2f} m/s^2 (limit {carry.max_acceleration:.2f}), speed scale {scale:.3f}"
     return TimedTrajectory(traj.q, traj.dq, traj.ddq, traj.dt, traj.timing,
-                           "; ".join(x for x in (traj.note, note) if x), traj.waypoints, BLENDED)
+                           "; ".join(x for x in (traj.note, note) if x), traj.waypoints, BLENDED), used
 
 
 def carry_limit_of(world) -> CarryLimit | None:
@@ -202,12 +212,19 @@ def held_object_demand(traj: TimedTrajectory, poses_at: PosesAt, stride: int = A
 
 def time_arm_carry(path: np.ndarray, limits: JointLimits, carry: CarryLimit, poses_at: PosesAt,
                    dt: float = DT) -> TimedTrajectory:
+    """:func:`arm_carry_timing`'s trajectory."""
+    return arm_carry_timing(path, limits, carry, poses_at, dt)[0]
+
+
+def arm_carry_timing(path: np.ndarray, limits: JointLimits, carry: CarryLimit, poses_at: PosesAt,
+                     dt: float = DT) -> tuple[TimedTrajectory, JointLimits]:
     """Stop-at-waypoint arm timing slowed in time until the riders' friction demand
-    (:func:`held_object_demand`) is within ``carry``; raises RiderSlipError when the held stack
-    tilts so far along the path that no timing keeps them (the path itself must change)."""
+    (:func:`held_object_demand`) is within ``carry``, and the slowed limits; raises RiderSlipError
+    when the held stack tilts so far along the path that no timing keeps them (the path itself must change)."""
     scale = 1.0
     for _ in range(2 * RESCALE_ROUNDS + 1):
-        traj = time_stop_at_waypoints(path, limits if scale == 1.0 else limits.scaled(scale), dt)
+        used = limits if scale == 1.0 else limits.scaled(scale)
+        traj = time_stop_at_waypoints(path, used, dt)
         peak, static = held_object_demand(traj, poses_at)
         if static > MAX_CARRY_TILT * carry.max_acceleration:
             raise RiderSlipError(f"the held object tilts {np.degrees(np.arcsin(min(1.0, static / G))):.1f} deg "
@@ -216,6 +233,6 @@ def time_arm_carry(path: np.ndarray, limits: JointLimits, carry: CarryLimit, pos
             note = (f"carry: riders' demand {peak:.2f} m/s^2 (limit {carry.max_acceleration:.2f}), "
                     f"speed scale {scale:.3f}")
             return TimedTrajectory(traj.q, traj.dq, traj.ddq, traj.dt, traj.timing,
-                                   "; ".join(x for x in (traj.note, note) if x), traj.waypoints, traj.requested)
+                                   "; ".join(x for x in (traj.note, note) if x), traj.waypoints, traj.requested), used
         scale *= min(0.95, float(np.sqrt(max(1e-3, carry.max_acceleration - static) / max(1e-9, peak - static))))
     raise RiderSlipError(f"no arm timing keeps the riders within {carry.max_acceleration:.2f} m/s^2")

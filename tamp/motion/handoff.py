@@ -21,7 +21,7 @@ from robots.config import load_robot_config
 from tamp.errors import TampInputError
 from tamp.motion.export import Event, MotionSegment, export_motion
 from tamp.motion.manifest import GripperEntry, MotionEntry, read_manifest
-from tamp.motion.retime import as_timed, retime
+from tamp.motion.retime import as_timed, retime, timed_within
 from tamp.motion.run_check import check_manifest, check_run
 from tamp.motion.trajectory_file import read_trajectory_file
 
@@ -84,7 +84,7 @@ def load_events(run_dir: str | Path, speed_scale: float = 1.0, accel_scale: floa
         if scaled:
             timed, lim = retime(traj, e.timing, robot[e.group], speed_scale, accel_scale)
         else:
-            timed, lim = as_timed(traj, e.timing), robot[e.group]
+            timed, lim = as_timed(traj, e.timing), timed_within(traj, robot[e.group])
         events.append(MotionSegment(e.kind, timed, lim, speed_scale, e.label, accel if scaled else None,
                                     e.concurrent_with))
     meta = dict(manifest.metadata)

@@ -16,7 +16,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from robots.limits import JointLimits
-from tamp.motion.carry_limits import CarryLimit, time_carry
+from tamp.motion.carry_limits import CarryLimit, carry_timing
 from tamp.motion.cartesian import ForwardKinematics, InverseKinematics, cartesian_path
 from tamp.motion.planning import IsValid, PlannedPath, plan_base_path, plan_joint_path
 from tamp.motion.timing import time_blended, time_stop_at_waypoints
@@ -41,6 +41,7 @@ class TimedMotion:
     trajectory: TimedTrajectory
     plan_s: float
     timing_s: float
+    limits: JointLimits | None = None  # the slowed limits it was timed within, when not the robot's
 
     @property
     def solve_s(self) -> float:
@@ -73,13 +74,14 @@ def _planned_and_timed(kind: str, plan: Callable[[], PlannedPath], limits: Joint
         t0 = time.perf_counter()
         path = plan()
         t1 = time.perf_counter()
+        used = None
         if carry is not None:
-            traj = time_carry(path.waypoints, limits, carry, is_valid=is_valid, resolution=resolution)
+            traj, used = carry_timing(path.waypoints, limits, carry, is_valid=is_valid, resolution=resolution)
         elif blended:
             traj = _blended_or_stop(path.waypoints, limits, is_valid, resolution)
         else:
             traj = time_stop_at_waypoints(path.waypoints, limits)
-        return TimedMotion(kind, path, traj, t1 - t0, time.perf_counter() - t1)
+        return TimedMotion(kind, path, traj, t1 - t0, time.perf_counter() - t1, used)
     finally:
         if saved is not None:
             is_valid.set_state(saved)
@@ -139,7 +141,7 @@ def plan_timed_base_motion(
     """An SE(2) base motion, timed stopping at waypoints (turn, drive, turn stay exact) or, with
     ``blended``, through them (re-checked with ``is_valid`` and the limits, stopping as the fallback).
     With ``carry`` (a friction-held stack on board) it is blended and slowed until the held object's
-    acceleration is within the stack's friction limit (:func:`tamp.motion.carry_limits.time_carry`).
+    acceleration is within the stack's friction limit (:func:`tamp.motion.carry_limits.carry_timing`).
 
     The path's yaw starts at ``start``'s and stays inside ``limits``' yaw bounds.
     """

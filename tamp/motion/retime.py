@@ -104,6 +104,25 @@ def _timed(traj: LoadedTrajectory, wps: np.ndarray, timing: str, limits: JointLi
     return TimedTrajectory(stop.q, stop.dq, stop.ddq, DT, STOP_AT_WAYPOINTS, note, wps, BLENDED)
 
 
+def timed_within(traj: LoadedTrajectory, robot: JointLimits) -> JointLimits:
+    """The limits the run timed ``traj`` within: its header's when they are the robot's slowed
+    (a drive or an arm motion carrying a friction-held stack records the slowed limits it was
+    timed with), else the robot's."""
+    data = traj.header.get("limits")
+    if not isinstance(data, dict):
+        return robot
+    try:
+        lim = JointLimits.from_dict(data, where=f"{traj.path}: header limits")
+    except (TampInputError, ValueError, KeyError, TypeError):
+        return robot
+    if lim.dof != robot.dof:
+        return robot
+    pairs = [(lim.velocity, robot.velocity), (lim.acceleration, robot.acceleration), (lim.jerk, robot.jerk)]
+    within = all(np.all(a <= b * (1 + 1e-12)) for a, b in pairs)
+    slower = any(np.any(a < b * (1 - 1e-9)) for a, b in pairs)
+    return lim if within and slower else robot
+
+
 def run_slowdown(traj: LoadedTrajectory, timing: str, robot: JointLimits) -> float:
     """How much slower than the robot's limits allow the run timed this motion (1 = not slowed).
 
@@ -120,20 +139,29 @@ def run_slowdown(traj: LoadedTrajectory, timing: str, robot: JointLimits) -> flo
 
 def retime(traj: LoadedTrajectory, timing: str, robot: JointLimits, speed_scale: float,
            accel_scale: float | None = None) -> tuple[TimedTrajectory, JointLimits]:
-    """``traj``'s path re-timed at the robot's limits x (S, A), relative to the run's own timing.
+    """``traj``'s path re-timed at the robot's limits x (S, A), relative to the run's own timing:
+    from the slowed limits its header records (:func:`timed_within`), else from the robot's slowed
+    by how much slower the run timed it (:func:`run_slowdown`).
 
     Returns the trajectory and the limits it was timed at; raises TampInputError when it breaks them.
     """
     wps = waypoints_of(traj)
     if len(wps) == 1:
         raise TampInputError(f"{traj.path}: a motion needs at least 2 waypoints")
-    k = run_slowdown(traj, timing, robot)
+    recorded = timed_within(traj, robot)
+    from_header = recorded is not robot
+    if from_header:
+        robot, k = recorded, 1.0
+    else:
+        k = run_slowdown(traj, timing, robot)
     accel = speed_scale**2 if accel_scale is None else accel_scale
     limits = robot.scaled(speed_scale * k, accel * k * k) if k < 1.0 or accel_scale is not None \
         else robot.scaled(speed_scale * k)
     out = _timed(traj, wps, timing, limits, speed_scale * k)
-    if k < 1.0:
-        note = f"slowed x{k:.3f} in the run; scaled from that" + (f"; {out.note}" if out.note else "")
+    if k < 1.0 or from_header:
+        note = (f"slowed x{k:.3f} in the run; scaled from that" if k < 1.0 else
+                "timed in the run within the slowed limits its header records; scaled from them")
+        note += f"; {out.note}" if out.note else ""
         out = TimedTrajectory(out.q, out.dq, out.ddq, DT, out.timing, note, wps, out.requested)
     bad = first_violation(out.q, out.dq, out.ddq, limits, DT)
     if bad is not None:

@@ -77,14 +77,14 @@ class MotionPlanner:
 
     def _rider_timed(self, m, mode: str):
         """``m`` re-timed (stop at waypoints, slowed) so friction-held riders stay on the held
-        object (tamp.motion.carry_limits.time_arm_carry); unchanged without riders. Raises RiderSlip.
+        object (tamp.motion.carry_limits.arm_carry_timing); unchanged without riders. Raises RiderSlip.
 
         Full-speed arm motions flung riders off: a plate's transfer above its slot slid its bowl
         30 mm onto the fingers (generated scene n12 H4 seed 8305)."""
         from dataclasses import replace
 
         from robots.kinematics import tcp_transform
-        from tamp.motion.carry_limits import RiderSlipError, carry_limit_of, time_arm_carry
+        from tamp.motion.carry_limits import RiderSlipError, arm_carry_timing, carry_limit_of
 
         carry = carry_limit_of(self.world) if mode == PHYSICS and self.friction_limited else None
         if carry is None:
@@ -98,10 +98,10 @@ class MotionPlanner:
             return [tcp @ rel for rel in offsets]
 
         try:
-            traj = time_arm_carry(m.path.waypoints, self.limits, carry, poses_at)
+            traj, used = arm_carry_timing(m.path.waypoints, self.limits, carry, poses_at)
         except RiderSlipError as exc:
             raise RiderSlip(f"{m.kind}: {exc}") from exc
-        return replace(m, trajectory=traj)
+        return replace(m, trajectory=traj, limits=None if used is self.limits else used)
 
     def drive(self, goal: np.ndarray, is_valid, label: str, mode: str = KINEMATIC,
               phase: str = "main") -> Motion | None:

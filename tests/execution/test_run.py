@@ -103,6 +103,25 @@ def test_the_exported_run_passes_the_whole_program_check(run):
     assert summary.arm_motions > 0 and summary.base_motions > 0 and summary.gripper_events > 0
 
 
+def test_motions_carrying_riders_record_the_slowed_limits_they_were_timed_within(run):
+    """The carry of the 3-high stack is timed within its friction limit: its export header records
+    those slowed base limits (not the robot's), and tamp export re-times from them."""
+    from robots.config import base_limits
+    from tamp.motion.retime import retime, timed_within
+    from tamp.motion.trajectory_file import read_trajectory_file
+
+    _, report, export = run
+    events = json.loads((export / "manifest.json").read_text())["events"]
+    carry = next(s for a in report.actions if a.kind == "transport" and len(a.objects) == 3
+                 for s in a.steps if s.kind == "base")
+    traj = read_trajectory_file(export / events[carry.export_index]["json"])
+    robot = base_limits()
+    recorded = timed_within(traj, robot)
+    assert recorded is not robot and np.any(recorded.acceleration < robot.acceleration)
+    again, used = retime(traj, events[carry.export_index]["timing"], robot, 1.0, 1.0)
+    assert again.duration >= traj.duration - 0.01 and np.all(used.acceleration <= recorded.acceleration + 1e-12)
+
+
 def test_report_round_trips_through_json(run, tmp_path):
     from tamp.execution.report import save_report
 

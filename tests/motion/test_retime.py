@@ -65,7 +65,8 @@ def test_a_motion_the_run_slowed_is_scaled_from_its_own_timing(tmp_path):
     from tamp.motion.timing import time_stop_at_waypoints
 
     slowed = LIM.scaled(0.7)  # as if the run had timed it for a friction-held load
-    export_motion([MotionSegment("transfer", time_stop_at_waypoints(PATH, slowed), slowed)], tmp_path)
+    # an export whose header lists the robot's limits (before slowed limits were recorded)
+    export_motion([MotionSegment("transfer", time_stop_at_waypoints(PATH, slowed), LIM)], tmp_path)
     traj = read_trajectory_file(tmp_path / "000_transfer.json")
     assert run_slowdown(traj, "stop_at_waypoints", LIM) == pytest.approx(0.7, abs=0.01)
     out, used = retime(traj, "stop_at_waypoints", LIM, 0.5)
@@ -73,3 +74,24 @@ def test_a_motion_the_run_slowed_is_scaled_from_its_own_timing(tmp_path):
     assert np.all(np.abs(out.ddq).max(axis=0) <= np.abs(traj.ddq).max(axis=0) * 0.25 + 1e-9)
     out1, _ = retime(traj, "stop_at_waypoints", LIM, 1.0, 1.0)  # full scale: no faster than the run
     assert out1.duration >= traj.duration - 0.004
+
+
+def test_a_motion_timed_within_recorded_slowed_limits_is_scaled_from_them(tmp_path):
+    """A carry records the slowed limits it was timed within; re-timing starts from those (at
+    S = 1 it reproduces the run's timing; never faster), whatever its duration suggests."""
+    from tamp.motion.retime import timed_within
+    from tamp.motion.timing import time_stop_at_waypoints
+
+    slowed = LIM.scaled(0.6, 0.2)  # slower accelerations than a uniform time scaling would give
+    export_motion([MotionSegment("transfer", time_stop_at_waypoints(PATH, slowed), slowed)], tmp_path)
+    traj = read_trajectory_file(tmp_path / "000_transfer.json")
+    assert np.allclose(timed_within(traj, LIM).acceleration, slowed.acceleration)
+    same, used = retime(traj, "stop_at_waypoints", LIM, 1.0, 1.0)
+    assert np.allclose(used.acceleration, slowed.acceleration) and "header records" in same.note
+    assert same.duration == pytest.approx(traj.duration, abs=0.004)
+    assert np.abs(same.ddq).max() <= np.abs(slowed.acceleration).max() + 1e-9
+    half, _ = retime(traj, "stop_at_waypoints", LIM, 0.5)
+    assert half.duration == pytest.approx(2 * traj.duration, abs=0.01)
+    faster = LIM.scaled(1.0)  # a header at the robot's own limits is not a recording of a slowdown
+    export_motion([MotionSegment("transit", time_stop_at_waypoints(PATH, faster), faster)], tmp_path / "b")
+    assert timed_within(read_trajectory_file(tmp_path / "b" / "000_transit.json"), LIM) is LIM
