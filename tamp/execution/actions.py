@@ -49,6 +49,8 @@ class ActionExecutor:
         self.world, self.mp, self.steps = world, planner, steps
         self.origin = {oid: world.object_pose(oid) for oid in world.objects}  # where each object stood
         self.open_width = 0.08  # the held object's grasp opening
+        self.held_grasp = ""  # the name of the grasp the last pick took
+        self.avoid: dict[str, set[str]] = {}  # object -> grasps not to pick it with again (the task layer's)
 
     # --- place targets ------------------------------------------------------------------------
     def _yaws(self, oid: str, reference: float) -> tuple[list[float], bool]:
@@ -85,11 +87,13 @@ class ActionExecutor:
 
     # --- running commands ---------------------------------------------------------------------
     def _pick(self, kind: str, oid: str, riders=(), support: str = "table", then=None, bases=None) -> Command:
-        cmd = pick(self.world, self.mp, oid, riders=tuple(riders), support=support, then=then, bases=bases)
+        avoid = self.avoid.get(oid)
+        cmd = pick(self.world, self.mp, oid, riders=tuple(riders), support=support, then=then, bases=bases,
+                   grasp_filter=(lambda g: g.name not in avoid) if avoid else None)
         if not cmd:
             raise SkillFailure(kind, cmd)
         self.steps.execute(cmd)
-        self.open_width = cmd.grasp.width
+        self.open_width, self.held_grasp = cmd.grasp.width, cmd.grasp.name
         return cmd
 
     def _put_down(self, cmd: Command, phase: str | None = None) -> list[CheckRecord]:

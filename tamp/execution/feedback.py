@@ -13,8 +13,10 @@ time its extra motions took):
   *unstack* the top rider (put back where it stood, its edge forbidden, regrouped later), down to
   the bottom alone, which is deferred like b;
 - ``transport`` fails (no place in the slot from the real state): another slot; when no free slot
-  takes the held stack, it is put back where its bottom stood and its top rider taken off (edge
-  forbidden, the rest delivered as it is, the others regrouped); a lone object is given up;
+  takes the held stack, it is put back where its bottom stood, the grasp it was held with is not
+  used for it again, and its top rider is taken off (edge forbidden, the rest delivered as it is,
+  the others regrouped); a lone object is picked again (*regrasp*), given up after
+  :data:`REGRASPS` grasps;
 - an object that still cannot be picked when retried is *given up*: the run delivers everything
   else, and the report names it and why (the run is not a success).
 A failed physics check is answered too: a ``stack`` whose object did not come to rest on its support
@@ -37,6 +39,7 @@ from tamp.skills import Infeasible
 from tamp.task_plan import Action
 
 SLOT_TRIES = 3  # alternative slots tried when a stack's place in its slot is infeasible
+REGRASPS = 2  # grasps an object held when no slot took it, before it is given up
 
 
 @dataclass
@@ -260,16 +263,26 @@ class FeedbackLoop:
         bottom stood; then, as for a ``grasp_stack`` failure, its top rider is taken off (its edge
         forbidden, the rest delivered as it is and the others regrouped), or a lone object is given up."""
         bottom, riders = action.objects[0], list(action.objects[1:])
+        grasp = self.ex.held_grasp
         try:
             cost = self._remedy("put_back", action.objects, "table", lambda: self.ex.put_back(bottom))
         except ExecutionError as exc:
             raise ExecutionError(action.kind, bottom, f"no free cabinet slot can take it "
                                  f"({f.infeasible.message()}) and it cannot be put back: {exc.reason}") from None
+        # the pick's look-ahead found a place in the slot for the planned grasp; the grasp as it
+        # closed in physics left the object a little otherwise in the hand: pick it with another one
+        avoid = self.ex.avoid.setdefault(bottom, set())
+        avoid.add(grasp)
         if not riders:
+            if len(avoid) <= REGRASPS:
+                return self._regroup_after(f, action, index, (), "regrasp",
+                                           f"{bottom} put back on the table, to be picked again without grasp "
+                                           f"{grasp}", cost)
             self._give_up(bottom, f"it can be picked but no free cabinet slot can take it: {f.infeasible.message()}",
                           index, "transport")
             return self._regroup_after(f, action, index, (bottom,), "give_up",
-                                       f"{bottom} put back on the table and given up (no slot)", cost)
+                                       f"{bottom} put back on the table and given up (no slot after "
+                                       f"{len(avoid)} grasps)", cost)
         top = riders[-1]
         below = riders[-2] if len(riders) > 1 else bottom
         cost += self._remedy("unstack", (top,), below, lambda: self.ex.unstack(top, below))

@@ -137,7 +137,7 @@ class Replan:
     """One answer of the task layer to a skill that found no command (tamp.execution.feedback).
 
     ``action_index``: the record of the action that failed; ``trigger``: which skill and why;
-    ``remedy``: forbid_edge / defer / another_slot / unstack / put_back_unstack / give_up; ``detail``: what changed
+    ``remedy``: forbid_edge / defer / another_slot / unstack / put_back_unstack / regrasp / give_up; ``detail``: what changed
     (the edge, the new grouping); ``cost_s``: executed time the remedy's extra motions took.
     """
 

@@ -130,3 +130,35 @@ def test_a_held_stack_no_slot_takes_is_put_back_unstacked_and_everything_deliver
     assert report.success, [f.message() for f in report.failures]
     assert sorted(report.groups) == [("cup_0",), ("saucer_0",)]
     assert np.all([c.ok for c in report.final_checks])
+
+
+def test_a_lone_object_no_slot_takes_is_put_back_and_picked_again_with_another_grasp(monkeypatch):
+    """Fault injection: the first transport of the cup finds no slot (as when the grasp closed in
+    physics holds it a little otherwise than planned). It is put back and picked again with a
+    different grasp, then delivered; nothing is given up."""
+    import numpy as np
+
+    from tamp.execution import actions
+    from tamp.skills import Infeasible
+
+    real_transport = actions.ActionExecutor.transport
+    refused: list[str] = []
+
+    def once_no_slot(self, action, xy):
+        if action.objects == ("cup_0",) and (not refused or refused[0] == self.held_grasp):  # every slot
+            refused.append(self.held_grasp)
+            raise actions.SkillFailure("transport", Infeasible("place", "no base pose and yaw puts cup_0 in its "
+                                                               "cabinet slot (injected)", action.objects), holding=True)
+        return real_transport(self, action, xy)
+
+    monkeypatch.setattr(actions.ActionExecutor, "transport", once_no_slot)
+    scene = sim_scene(["saucer", "cup"])
+    report = execute_scene(scene, RunOptions(method="standard", progress=False))
+    first = refused[0]
+    (replan,) = [r for r in report.replans if r.remedy == "regrasp"]
+    assert replan.trigger == "transport" and f"without grasp {first}" in replan.detail
+    grasps = [s.label for a in report.actions if a.kind == "grasp_stack" and a.objects == ("cup_0",)
+              for s in a.steps if s.label.startswith("pre-grasp")]
+    assert len(grasps) == 2 and f"({first})" in grasps[0] and f"({first})" not in grasps[1]
+    assert report.success and not report.given_up, [f.message() for f in report.failures]
+    assert np.all([c.ok for c in report.final_checks])
