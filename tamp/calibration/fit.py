@@ -75,8 +75,10 @@ def fit_rich(runs: Sequence[Run]) -> dict[str, tuple[float, ...]]:
     rows: dict[str, list[np.ndarray]] = {k: [] for k in RICH_TERMS}
     ys: dict[str, list[float]] = {k: [] for k in RICH_TERMS}
     for r in runs:
+        if r.report.replans:  # its groups are the delivered ones; the actions' group indices are not
+            continue
         for a in r.report.actions:
-            if not (a.executed and a.success):
+            if not (a.executed and a.success) or a.kind not in RICH_TERMS:
                 continue
             rows[a.kind].append(action_features(r.scene, r.report.groups, a.kind, a.group, a.objects, a.target))
             ys[a.kind].append(a.executed_s)
@@ -113,7 +115,8 @@ def folds(n: int, k: int, seed: int = 0) -> list[np.ndarray]:
 
 def heldout_errors(runs: Sequence[Run], k: int = 5, seed: int = 0) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     """Per method (and "all"): held-out mean absolute error [s] and mean absolute percentage error
-    of each form; plus one row per run with its held-out predictions."""
+    of each form over the complete runs that executed their plan as planned (no re-plan); plus one
+    row per run with its held-out predictions."""
     rows: list[dict[str, Any]] = []
     for fold in folds(len(runs), k, seed):
         held = set(fold.tolist())
@@ -123,7 +126,7 @@ def heldout_errors(runs: Sequence[Run], k: int = 5, seed: int = 0) -> tuple[dict
         model = fit_model(train)
         for i in sorted(held):
             r = runs[i]
-            if not r.complete:
+            if not r.complete or r.report.replans:  # a re-planned run did not execute its plan
                 continue
             rows.append({"scene": r.scene.name, "method": r.method, "executed_s": r.executed_s,
                          **predictions(model, r)})

@@ -65,7 +65,10 @@ class CalibratedModel:
         return replace(scene, params=replace(p, C1=self.paper.C1, v1=self.paper.v1, v2=self.paper.v2(p.L1)))
 
     def predict_action(self, scene: Scene, groups: Sequence[Sequence[str]], action: _ActionLike) -> float:
-        """The richer form's duration [s] of one action of the plan ``groups``."""
+        """The richer form's duration [s] of one action of the plan ``groups`` (0 for a remedy the
+        task layer added, e.g. put_back or unstack: no plan foresees it)."""
+        if action.kind not in self.rich:
+            return 0.0
         x = action_features(scene, groups, action.kind, action.group, action.objects, action.target)
         return float(x @ np.asarray(self.rich[action.kind]))
 

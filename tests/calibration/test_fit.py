@@ -101,3 +101,29 @@ def test_folds_cover_every_run_once():
     parts = folds(11, 4)
     assert sorted(np.concatenate(parts).tolist()) == list(range(11)) and len(parts) == 4
     assert len(folds(3, 5)) == 3
+
+
+def test_runs_with_remedies_are_fitted_without_them_and_predict_no_time_for_them():
+    """A run the task layer re-planned (a put_back remedy and different delivered groups) neither
+    crashes the fit nor enters it: its actions' group indices no longer match a plan; a remedy is
+    predicted 0 s (no plan foresees it)."""
+    from dataclasses import replace
+
+    from tamp.execution.report import Replan
+
+    runs = []
+    for scene, plan, tp in _plans():
+        durations = [float(action_features(scene, plan.groups, a.kind, a.group, a.objects, a.target)
+                           @ np.array(TRUE_RICH[a.kind])) for a in tp.actions]
+        runs.append(_run(scene, plan, tp, durations))
+    scene = runs[0].scene
+    good = runs[0].report
+    remedy = ActionRecord(len(good.actions), "put_back", -1, (scene.ids[0],), "table", 0.0, 50.0, True)
+    odd = replace(good, actions=(*good.actions, remedy), replans=(Replan(0, "transport", (scene.ids[0],), "no slot",
+                                                                          "regrasp", "put back", 50.0),))
+    fitted = fit_rich([*runs, Run(scene, odd)])
+    for kind, coef in TRUE_RICH.items():
+        assert fitted[kind] == pytest.approx(coef, abs=1e-6), kind
+    model, rows = calibrate([*runs, Run(scene, odd)], k=4)
+    assert len(rows) == len(runs)  # the re-planned run is not scored
+    assert model.predict_action(scene, good.groups, remedy) == 0.0
