@@ -67,6 +67,18 @@ def _steps(traj: Trajectory, dt: float) -> int:
     return int(round(traj.duration / dt))
 
 
+def _phase_starts(prof) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Position, velocity and acceleration at the start of each of the 7 phases and at the end,
+    integrated from the profile's start with its jerks: ruckig's own boundary states differ from
+    that by ~1e-8, a step that is ~10 m/s^3 of finite-difference jerk at 1 kHz."""
+    p, v, a = [float(prof.p[0])], [float(prof.v[0])], [float(prof.a[0])]
+    for t, j in zip(prof.t, prof.j, strict=True):
+        p.append(p[-1] + t * (v[-1] + t * (a[-1] / 2 + t * j / 6)))
+        v.append(v[-1] + t * (a[-1] + t * j / 2))
+        a.append(a[-1] + t * j)
+    return np.array(p), np.array(v), np.array(a)
+
+
 def _sample(traj: Trajectory, n: int, dt: float) -> np.ndarray:
     """States at t = dt, 2 dt, ..., n dt as an (n, 3, dof) array [position, velocity, acceleration].
 
@@ -83,12 +95,14 @@ def _sample(traj: Trajectory, n: int, dt: float) -> np.ndarray:
         k = np.minimum(np.searchsorted(ends, times, side="right"), 6)
         start = np.concatenate([[0.0], ends])[k]
         tau = times - start
-        p0, v0, a0, j = (np.asarray(x)[k] for x in (prof.p, prof.v, prof.a, prof.j))
+        ps, vs, as_ = _phase_starts(prof)
+        j = np.asarray(prof.j)[k]
+        p0, v0, a0 = ps[k], vs[k], as_[k]
         past = times >= ends[-1]  # after the profile: hold its final state, moving at vf
         tau = np.where(past, times - ends[-1], tau)
-        p0 = np.where(past, prof.pf, p0)
-        v0 = np.where(past, prof.vf, v0)
-        a0 = np.where(past, prof.af, a0)
+        p0 = np.where(past, ps[7], p0)
+        v0 = np.where(past, vs[7], v0)
+        a0 = np.where(past, as_[7], a0)
         j = np.where(past, 0.0, j)
         out[:, 0, d] = p0 + tau * (v0 + tau * (a0 / 2 + tau * j / 6))
         out[:, 1, d] = v0 + tau * (a0 + tau * j / 2)
@@ -115,6 +129,7 @@ def time_stop_at_waypoints(path: np.ndarray, limits: JointLimits, dt: float = DT
         prof = _segment_profile(d, limits, dt)
         n = _steps(prof, dt)
         s = _sample(prof, n, dt)[:, :, 0]  # (n, [s, ds, dds])
+        s[:, 0] += np.arange(1, n + 1) / n * (1.0 - s[-1, 0])  # end exactly at 1 without a step
         s[-1] = (1.0, 0.0, 0.0)
         qs.append(p0 + np.outer(s[:, 0], d))
         qs[-1][-1] = p1
@@ -177,6 +192,10 @@ def _blended_samples(pts: np.ndarray, vias: np.ndarray, limits: JointLimits, dt:
             return None, f"segment {i} leaves the position bounds"
         n = _steps(traj, dt)
         samples = _sample(traj, n, dt)  # (n, 3, dof)
+        # the samples end within ~1e-8 of the target: spread that error over the segment instead of
+        # stepping onto the waypoint in the last sample (with _phase_starts: a 1e-8 m step is ~10 m/s^3
+        # of finite-difference jerk at 1 kHz, which sent 12 of 700 drives to stop timing, 18 s, not 6.5 s)
+        samples[:, 0] += np.outer(np.arange(1, n + 1) / n, pts[i + 1] - samples[-1, 0])
         samples[-1] = (pts[i + 1], vias[i + 1], np.zeros(dof))
         qs.append(samples[:, 0])
         dqs.append(samples[:, 1])

@@ -158,3 +158,21 @@ def test_via_velocities_stay_strictly_inside_the_velocity_limits():
         assert np.all(np.abs(vias) <= lim.velocity * (1 - VIA_MARGIN) + 1e-18)
     square = np.array([[0.0, 0.0, 0.0], [2.0, 0.0, 0.0], [2.0, 2.0, 0.0], [0.0, 2.0, 0.0]])  # axis-aligned bisectors
     assert time_blended(square, lim).duration > 0
+
+
+def test_blended_base_drives_stay_inside_the_limits_at_the_sample_grid():
+    """Sampled blends are continuous at ruckig's phase and segment boundaries: ruckig's own boundary
+    states are ~1e-8 off the integrated profile, a step that reads as ~10 m/s^3 of finite-difference
+    jerk at 1 kHz and sent 12 of 700 drives of a sweep to stop timing (4 of these 300 paths)."""
+    from robots.config import base_limits
+    from tamp.motion.limit_check import first_violation
+    from tamp.motion.timing import time_blended
+
+    lim = base_limits()
+    rng = np.random.default_rng(0)
+    for _ in range(300):
+        pts = np.cumsum(rng.normal(0, 1.0, (int(rng.integers(3, 7)), 3)) * [1.5, 1.5, 1.0], axis=0)
+        pts[:, 2] = np.clip(pts[:, 2], -3.0, 3.0)  # inside the yaw bounds
+        traj = time_blended(pts, lim)
+        assert "breaks a limit" not in traj.note, traj.note
+        assert first_violation(traj.q, traj.dq, traj.ddq, lim, traj.dt) is None

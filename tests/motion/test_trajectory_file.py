@@ -90,7 +90,7 @@ def test_a_base_drive_at_its_jerk_limit_six_metres_out_passes(speed, accel):
     _, _, jerk = finite_differences(traj.q, traj.dt)
     over = np.abs(jerk[:, 1]).max() - lim.jerk[1]
     if speed == 1.0:
-        assert over > lim.jerk[1] * 1e-6  # the case is real: plain relative slack alone would reject it
+        assert over > 0  # the case is real: without the rounding slack the check would reject it
     assert over < rounding_slack(traj.q, 3, traj.dt)[1]
     assert first_violation(traj.q, traj.dq, traj.ddq, lim, traj.dt) is None
     bumped = traj.q.copy()
