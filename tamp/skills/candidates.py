@@ -3,6 +3,8 @@
 Base poses: the current one first, then the world's standing poses near the target
 (:meth:`scenes.world.World.base_poses_near`: all four sides of the table), those on the robot's
 current side of the table first so a reachable object does not send the robot around the table.
+For a stack op (a pick followed by a place on the table), :func:`shared_bases` orders them by the
+driving they cost, preferring a pose from which both the pick and the place are within reach.
 """
 
 from __future__ import annotations
