@@ -97,7 +97,7 @@ def pick(world, mp: MotionPlanner, object_id: str, *, riders: tuple[str, ...] = 
                     cmd = _plan(world, mp, object_id, riders, support, base, g, q_pre, tcp, why)
                 if cmd is not None:
                     return cmd
-    then_why = f" and then a feasible next command (last: {last_then.message()})" if last_then else ""
+    then_why = f" and then a feasible next command (last: {last_then.message()})" if last_then is not None else ""
     return Infeasible("pick", f"no base pose and grasp of {object_id} gives a feasible pick" + then_why,
                       (object_id, *riders), tuple(sorted(why.items())))
 

@@ -146,3 +146,12 @@ def test_shared_bases_put_a_pose_that_reaches_pick_and_place_first(far_world):
     bases = shared_bases(w, a, far, current)
     assert not any(shoulder_distance(p, a) <= REACH and shoulder_distance(p, far) <= REACH for p in bases)
     assert shoulder_distance(bases[0], a) <= shoulder_distance(bases[-1], a)
+
+
+def test_a_pick_whose_next_command_is_never_feasible_says_why(far_world):
+    """The reason names the last follow-on failure (an Infeasible is falsy: it was dropped)."""
+    world = far_world
+    mp = MotionPlanner(world)
+    out = pick(world, mp, "cup_0", then=lambda: Infeasible("place", "nowhere to put it (test)", ("cup_0",)),
+               then_tries=1)
+    assert not out and "and then a feasible next command (last: nowhere to put it (test)" in out.reason
