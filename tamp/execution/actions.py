@@ -27,10 +27,14 @@ from tamp.execution.report import CheckRecord
 from tamp.grasps import place_on_object, place_on_surface
 from tamp.skills import Command, Infeasible, MotionPlanner, drive, pick, place
 from tamp.skills.candidates import aligned_yaws, shared_bases
-from tamp.skills.place import CARRY
+from tamp.skills.place import CARRY, NEIGHBOUR
 from tamp.task_plan import Action
 
 ROUND = ("disc", "bowl", "pot", "cup", "lid")
+# m off a slot's centre a place is tried at when a neighbour is too close to the centre (the final
+# rest check allows 10 mm, scenes.world_physics.CENTRE_TOL; lids next to wide stacks were given up, seed 9429)
+SLOT_SHIFTS = ((0.0, 0.0), *((s * d, 0.0) for d in (0.004, 0.008) for s in (1, -1)),
+               *((0.0, s * d) for d in (0.004, 0.008) for s in (1, -1)))
 LOOK_AHEAD_BASES = 4  # standing poses a pick's look-ahead place tries (the place itself tries all)
 
 
@@ -69,13 +73,21 @@ class ActionExecutor:
                      max_bases=max_bases)
 
     def place_in_slot(self, bottom: str, xy, max_bases: int | None = None) -> Command | Infeasible:
-        """The command putting the held stack of ``bottom`` in the cabinet slot centred at ``xy``."""
+        """The command putting the held stack of ``bottom`` in the cabinet slot centred at ``xy``;
+        when a neighbour stands within the place's clearance of the centre (a stack in the next slot
+        wider than its bottom), a few millimetres off the centre (:data:`SLOT_SHIFTS`)."""
         w = self.world
-        target = place_on_surface(float(xy[0]), float(xy[1]), w.layout.cabinet.height)
         yaws, free = self._yaws(bottom, 0.0)
-        return place(w, self.mp, target, "cabinet", "cabinet", open_width=self.open_width, yaws=yaws,
-                     free_yaw=free, max_bases=max_bases, expected_xy=(float(xy[0]), float(xy[1])),
-                     label="in its cabinet slot")
+        first = None
+        for dx, dy in SLOT_SHIFTS:
+            target = place_on_surface(float(xy[0]) + dx, float(xy[1]) + dy, w.layout.cabinet.height)
+            cmd = place(w, self.mp, target, "cabinet", "cabinet", open_width=self.open_width, yaws=yaws,
+                        free_yaw=free, max_bases=max_bases, expected_xy=(float(xy[0]), float(xy[1])),
+                        label="in its cabinet slot")
+            first = cmd if first is None else first
+            if cmd or not any(NEIGHBOUR in reason for reason, _ in cmd.counts):
+                return cmd if cmd else first
+        return first
 
     def place_back(self, oid: str) -> Command | Infeasible:
         """The command putting the held ``oid`` back where it stood at the start of the run."""

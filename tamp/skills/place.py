@@ -33,6 +33,7 @@ MATCHED_BACKOFFS = (0.0, 0.05, 0.10, 0.15, 0.20, 0.30)  # m: the matched base, t
 RIDER_TRANSFER = 0.6  # m: with riders on board, the farthest the hand may move relative to the base (its timing keeps them: MotionPlanner._rider_timed)
 CARRY = "carry"
 NEIGHBOUR_CLEARANCE = 0.008  # m a placed object keeps from other objects on the table or in the cabinet
+NEIGHBOUR = "a neighbour within"  # the reason a place candidate too close to another object is counted under
 
 
 def place(world, mp: MotionPlanner, target: np.ndarray, support: str, surface: str, *, open_width: float,
@@ -99,7 +100,7 @@ def place(world, mp: MotionPlanner, target: np.ndarray, support: str, surface: s
                 why["place: no collision-free IK near the pose above"] += 1
                 continue
             if support in ("table", "cabinet") and _crowded(world, base, q_place, (oid, *riders)):
-                why[f"place: a neighbour within {NEIGHBOUR_CLEARANCE * 1000:.0f} mm"] += 1
+                why[f"place: {NEIGHBOUR} {NEIGHBOUR_CLEARANCE * 1000:.0f} mm"] += 1
                 continue
             with world.saved():
                 world.set_robot(base=base0, arm=arm0, gripper=width0)

@@ -1,0 +1,58 @@
+"""Action-level choices of the executor (tamp.execution.actions) on a real world, planning only."""
+
+import numpy as np
+
+import pybullet as pb
+
+from scenes.layout_sim import scene_from_categories
+from scenes.world import World
+from tamp.execution.actions import ActionExecutor
+from tamp.execution.motion_steps import StepRunner
+from tamp.grasps import place_on_surface
+from tamp.skills import MotionPlanner, pick
+
+
+def test_a_slot_whose_centre_is_crowded_is_placed_a_few_millimetres_off_it():
+    """A neighbour 6 mm from where the lid would stand in its slot (within the 8 mm clearance):
+    the place goes a few millimetres off the centre, away from it, inside the final check's 10 mm."""
+    scene = scene_from_categories(["lid", "saucer"], 0, "crowded_slot")
+    with World(scene) as w:
+        w.step(200)
+        mp = MotionPlanner(w)
+        ex = ActionExecutor(w, mp, StepRunner(w))
+        sx, sy = w.layout.slots["lid_0"]
+        h = w.layout.cabinet.height
+        x = sx + sum(_half_width(w, o) for o in ("lid_0", "saucer_0"))
+        on_table = w.object_pose("lid_0")
+        w.set_object_pose("lid_0", place_on_surface(sx, sy, h))  # where the centre place would put it
+        for _ in range(3):  # the saucer 6 mm from it (AABBs carry a contact margin: measure the gap)
+            w.set_object_pose("saucer_0", place_on_surface(x, sy, h))
+            x -= _gap(w, "lid_0", "saucer_0") - 0.006
+        w.set_object_pose("saucer_0", place_on_surface(x, sy, h))
+        assert abs(_gap(w, "lid_0", "saucer_0") - 0.006) < 5e-4
+        w.set_object_pose("lid_0", on_table)
+        w.step(300)
+        cmd = pick(w, mp, "lid_0")
+        assert cmd
+        ex.steps.execute(cmd)
+        placed = ex.place_in_slot("lid_0", (sx, sy))
+        assert placed, placed.message()
+        dx, dy = placed.place_pose[0, 3] - sx, placed.place_pose[1, 3] - sy
+        assert dx < -0.003 and abs(dy) < 1e-9  # away from the saucer, along the row
+        assert np.hypot(dx, dy) <= 0.008
+        assert placed.expected_xy == (sx, sy)
+
+
+def _half_width(world, oid: str) -> float:
+    """Half the x extent of the object's collision shapes (round objects: the radius)."""
+    body = world.objects[oid].body
+    lo, hi = pb.getAABB(body, -1, physicsClientId=world.client)
+    for link in range(pb.getNumJoints(body, physicsClientId=world.client)):
+        a, b = pb.getAABB(body, link, physicsClientId=world.client)
+        lo, hi = np.minimum(lo, a), np.maximum(hi, b)
+    return float(hi[0] - lo[0]) / 2
+
+
+def _gap(world, a: str, b: str) -> float:
+    pts = pb.getClosestPoints(world.objects[a].body, world.objects[b].body, 0.1, physicsClientId=world.client)
+    return float(min(p[8] for p in pts))
