@@ -1,7 +1,6 @@
 """Action-level choices of the executor (tamp.execution.actions) on a real world, planning only."""
 
 import numpy as np
-
 import pybullet as pb
 
 from scenes.layout_sim import scene_from_categories
