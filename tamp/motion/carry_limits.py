@@ -142,10 +142,15 @@ def carry_timing(path: np.ndarray, limits: JointLimits, carry: CarryLimit, is_va
     the slowed limits it was timed within (what an export records, so a re-timing starts from them).
     Stop timing slowed in time always gets there."""
     def blend(lim):
-        traj = time_blended(path, lim, is_valid=is_valid, resolution=resolution, dt=dt)
-        if traj.fell_back and "breaks a limit" in traj.note:  # often by a rounding hair at this scale:
-            lim = lim.scaled(0.998)
+        from ruckig import RuckigError
+
+        try:
             traj = time_blended(path, lim, is_valid=is_valid, resolution=resolution, dt=dt)
+            if traj.fell_back and "breaks a limit" in traj.note:  # often by a rounding hair at this scale:
+                lim = lim.scaled(0.998)
+                traj = time_blended(path, lim, is_valid=is_valid, resolution=resolution, dt=dt)
+        except RuckigError:  # ruckig refused a segment's inputs (a rounding corner case): stop instead
+            traj = time_stop_at_waypoints(path, lim, dt)
         return traj, lim
 
     def stop(lim):

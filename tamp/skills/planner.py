@@ -107,7 +107,7 @@ class MotionPlanner:
               phase: str = "main") -> Motion | None:
         """SE(2) base motion to ``goal`` with the arm as it is (None if already there).
 
-        Blended timing (stop timing where the blend fails its checks). Physics drives carry
+        Blended timing (stop timing where the blend fails its checks or ruckig refuses it). Physics drives carry
         friction-held riders: their blend is slowed until the held object's acceleration, turns
         included, is within the stack's friction limit (tamp.motion.carry_limits; unbounded
         blends let riders slide 14-17 mm in 2 of 12 generated scenes)."""
@@ -118,20 +118,10 @@ class MotionPlanner:
         d[2] = wrap_angle(d[2])
         if np.abs(d).max() < 1e-6:
             return None
-        from ruckig import RuckigError
-
         from tamp.motion.carry_limits import carry_limit_of
 
         carry = carry_limit_of(self.world) if mode == PHYSICS and self.friction_limited else None
-        try:
-            m = plan_timed_base_motion(start, goal, is_valid, self.base_limits, self.base_bounds, self.planner,
-                                       self.time_limit, blended=True, carry=carry)
-        except RuckigError:
-            if carry is None:
-                raise
-            # the slowed blend can hit a ruckig rounding error (target velocity == its limit, seen on a
-            # 9-object scene): time the same drive stopping at its waypoints, as carries were before
-            m = plan_timed_base_motion(start, goal, is_valid, self.base_limits, self.base_bounds, self.planner,
-                                       self.time_limit, blended=False)
+        m = plan_timed_base_motion(start, goal, is_valid, self.base_limits, self.base_bounds, self.planner,
+                                   self.time_limit, blended=True, carry=carry)
         self.world.set_robot(base=m.trajectory.q[-1])
         return Motion("base", "base", m, label, mode, phase)

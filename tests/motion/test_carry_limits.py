@@ -151,3 +151,21 @@ def test_arm_carry_timing_refuses_a_path_that_tilts_the_held_object():
     path[1, 1] = 0.3  # tilts the held object by 0.3 rad: g sin(0.3) = 2.9 m/s^2 at rest
     with pytest.raises(RiderSlipError, match="tilts"):
         time_arm_carry(path, arm_limits(), CarryLimit((0.8, 0.0), 1.8), _held_poses(tilt_gain=1.0))
+
+
+def test_a_blend_ruckig_refuses_falls_back_to_slowed_stops_within_the_carry_limit(monkeypatch):
+    """A RuckigError in the carry's blend (a rounding corner case of its inputs) costs time, not
+    the run and not the riders: the stop-timed options are slowed within the carry limit too."""
+    from ruckig import RuckigError
+
+    from tamp.motion import carry_limits
+
+    def refuse(*args, **kwargs):
+        raise RuckigError("[ruckig] target velocity -1.000000 of DoF 0 undercuts its minimum velocity limit")
+
+    monkeypatch.setattr(carry_limits, "time_blended", refuse)
+    carry = CarryLimit(OFFSET, 1.2)
+    tr, used = carry_limits.carry_timing(PATH, base_limits(), carry)
+    assert tr.timing == "stop_at_waypoints"
+    assert held_point_acceleration(tr, OFFSET).max() <= carry.max_acceleration * 1.001
+    assert first_violation(tr.q, tr.dq, tr.ddq, used, tr.dt) is None
