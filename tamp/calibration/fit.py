@@ -54,6 +54,8 @@ def fit_paper(runs: Sequence[Run]) -> PaperConstants:
     """
     X, y = [], []
     for r in runs:
+        if r.report.replans:  # its groups are the delivered ones; the actions' group indices are not
+            continue
         for k, group in enumerate(r.report.groups):
             acts = [a for a in r.report.actions if a.group == k]
             if not acts or not all(a.executed and a.success for a in acts):

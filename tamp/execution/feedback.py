@@ -15,8 +15,8 @@ time its extra motions took):
 - ``transport`` fails (no place in the slot from the real state): another slot; when no free slot
   takes the held stack, it is put back where its bottom stood, the grasp it was held with is not
   used for it again, and its top rider is taken off (edge forbidden, the rest delivered as it is,
-  the others regrouped); a lone object is picked again (*regrasp*), given up after
-  :data:`REGRASPS` grasps;
+  the others regrouped); a lone object is picked again with another grasp (*regrasp*, at most
+  :data:`REGRASPS` times), then given up;
 - an object that still cannot be picked when retried is *given up*: the run delivers everything
   else, and the report names it and why (the run is not a success).
 A failed physics check is answered too: a ``stack`` whose object did not come to rest on its support
@@ -39,7 +39,7 @@ from tamp.skills import Infeasible
 from tamp.task_plan import Action
 
 SLOT_TRIES = 3  # alternative slots tried when a stack's place in its slot is infeasible
-REGRASPS = 2  # grasps an object held when no slot took it, before it is given up
+REGRASPS = 2  # new grasps an object gets after no slot took the one it was held with, before it is given up
 
 
 @dataclass
@@ -260,8 +260,10 @@ class FeedbackLoop:
 
     def _answer_transport(self, f: SkillFailure, action: Action, index: int) -> list[Action]:
         """No free slot takes the held stack (from where it was lifted): it is put back where its
-        bottom stood; then, as for a ``grasp_stack`` failure, its top rider is taken off (its edge
-        forbidden, the rest delivered as it is and the others regrouped), or a lone object is given up."""
+        bottom stood and the grasp it was held with is not used for it again; then, as for a
+        ``grasp_stack`` failure, its top rider is taken off (its edge forbidden, the rest delivered as
+        it is and the others regrouped), or a lone object is regrouped to be picked again (given up
+        after :data:`REGRASPS` new grasps)."""
         bottom, riders = action.objects[0], list(action.objects[1:])
         grasp = self.ex.held_grasp
         try:
@@ -281,7 +283,7 @@ class FeedbackLoop:
             self._give_up(bottom, f"it can be picked but no free cabinet slot can take it: {f.infeasible.message()}",
                           index, "transport")
             return self._regroup_after(f, action, index, (bottom,), "give_up",
-                                       f"{bottom} put back on the table and given up (no slot after "
+                                       f"{bottom} put back on the table and given up (no slot with any of "
                                        f"{len(avoid)} grasps)", cost)
         top = riders[-1]
         below = riders[-2] if len(riders) > 1 else bottom

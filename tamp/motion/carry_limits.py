@@ -149,8 +149,10 @@ def carry_timing(path: np.ndarray, limits: JointLimits, carry: CarryLimit, is_va
             if traj.fell_back and "breaks a limit" in traj.note:  # often by a rounding hair at this scale:
                 lim = lim.scaled(0.998)
                 traj = time_blended(path, lim, is_valid=is_valid, resolution=resolution, dt=dt)
-        except RuckigError:  # ruckig refused a segment's inputs (a rounding corner case): stop instead
-            traj = time_stop_at_waypoints(path, lim, dt)
+        except RuckigError as exc:  # ruckig refused a segment's inputs (a rounding corner case): stop instead
+            stop = time_stop_at_waypoints(path, lim, dt)
+            note = f"blend refused by ruckig ({str(exc).strip().splitlines()[-1][:80]}): stop timing"
+            traj = TimedTrajectory(stop.q, stop.dq, stop.ddq, stop.dt, stop.timing, note, stop.waypoints, BLENDED)
         return traj, lim
 
     def stop(lim):

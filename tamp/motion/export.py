@@ -146,7 +146,7 @@ def export_motion(
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     entries: list[dict[str, Any]] = []
-    limits_used: dict[str, Any] = {}
+    limits_used: dict[str, JointLimits] = {}
     for index, ev in enumerate(events):
         if isinstance(ev, GripperEvent):
             entries.append({"index": index, **ev.to_dict()})
@@ -160,7 +160,7 @@ def export_motion(
         if "csv" in formats:
             files["csv"] = write_text_atomic(out / f"{stem}.csv", trajectory_to_csv(ev.trajectory)).name
         group = "base" if ev.kind == "base" else "arm"
-        limits_used.setdefault(group, ev.limits.to_dict())
+        limits_used[group] = _loosest(limits_used.get(group), ev.limits)
         entry = {
             "index": index, "type": "base_trajectory" if group == "base" else "arm_trajectory",
             "kind": ev.kind, "label": ev.label, **files,
@@ -178,8 +178,18 @@ def export_motion(
         "format": EXPORT_FORMAT,
         "dt": DT,
         "speed_scale": scales[0] if len(scales) == 1 else scales,
-        "limits": limits_used,
+        "limits": {group: lim.to_dict() for group, lim in limits_used.items()},
         "events": entries,
         "metadata": dict(metadata or {}),
     }
     return write_json_atomic(out / "manifest.json", manifest)
+
+
+def _loosest(a: JointLimits | None, b: JointLimits) -> JointLimits:
+    """Per joint the larger velocity, acceleration and jerk of two motions' limits (the robot's once
+    one motion ran at them; a motion carrying a stack records slowed limits of its own)."""
+    if a is None or a is b:
+        return b
+    return JointLimits(b.names, np.minimum(a.position_min, b.position_min), np.maximum(a.position_max, b.position_max),
+                       np.maximum(a.velocity, b.velocity), np.maximum(a.acceleration, b.acceleration),
+                       np.maximum(a.jerk, b.jerk), a.source if len(a.source) <= len(b.source) else b.source, b.wrap)

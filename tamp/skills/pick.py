@@ -123,15 +123,23 @@ def _look_ahead(world, mp: MotionPlanner, oid: str, riders, support: str, base, 
 def _plan(world, mp: MotionPlanner, oid: str, riders, support: str, base, g, q_pre, tcp, why: Counter):
     """The whole pick from the current state, or None (the reason counted in ``why``)."""
     stage = "tuck"
+    stays = same_base(base, world.robot.base_pose())
     try:  # the arm stays out (where the last place left it) when the base need not move
-        steps = [] if same_base(base, world.robot.base_pose()) else list(tuck(world, mp, f"tuck before driving to {oid}"))
+        steps = [] if stays else list(tuck(world, mp, f"tuck before driving to {oid}"))
         stage = "drive"
         m = mp.drive(base, mp.checker("base"), f"drive to {oid}")
         steps += [m] if m is not None else []
         world.set_robot(gripper=g.width)
         steps.append(Open(g.width, f"open for {g.name}"))
         stage = "transit"
-        steps.append(mp.arm_to(q_pre, mp.checker(), "transit", f"pre-grasp {oid} ({g.name})"))
+        try:
+            steps.append(mp.arm_to(q_pre, mp.checker(), "transit", f"pre-grasp {oid} ({g.name})"))
+        except PlanningFailure:
+            if not stays or np.abs(world.robot.arm_q() - world.config.home).max() <= 1e-6:
+                raise
+            # no way found from where the last place left the arm: by way of home, as after a drive
+            steps += tuck(world, mp, f"tuck before the pre-grasp of {oid}")
+            steps.append(mp.arm_to(q_pre, mp.checker(), "transit", f"pre-grasp {oid} ({g.name})"))
         stage = "approach"
         steps.append(mp.arm_line(tcp, mp.checker(allowed=[("robot", oid)]), "approach", f"approach {oid}"))
         steps.append(Close(oid, f"grasp {oid}"))

@@ -69,7 +69,7 @@ def place(world, mp: MotionPlanner, target: np.ndarray, support: str, surface: s
         stay = [base0] if shoulder_distance(base0, target[:2, 3]) <= REACH else []  # no drive at all
         bases = unique([*stay, *near_matched, *base_candidates(world, target[:2, 3], surface, base0)])
         tcp_now = np.linalg.inv(_base_frame(base0)) @ world.robot.tcp_transform()
-        for base in bases[:None if max_bases is None else max_bases + len(near_matched) - 1 + len(stay)]:
+        for base in bases[:None if max_bases is None else max_bases + len(near_matched) - 1]:
             keep = yaw_of(held) + base[2] - base0[2]
             ordered = sorted(yaws, key=lambda y, k=keep: abs(np.angle(np.exp(1j * (y - k)))))
             if riders:  # a round stack keeps its yaw (the wrist need not turn); a rectangle tries the

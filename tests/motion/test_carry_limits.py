@@ -166,6 +166,6 @@ def test_a_blend_ruckig_refuses_falls_back_to_slowed_stops_within_the_carry_limi
     monkeypatch.setattr(carry_limits, "time_blended", refuse)
     carry = CarryLimit(OFFSET, 1.2)
     tr, used = carry_limits.carry_timing(PATH, base_limits(), carry)
-    assert tr.timing == "stop_at_waypoints"
+    assert tr.timing == "stop_at_waypoints" and "blend refused by ruckig" in tr.note
     assert held_point_acceleration(tr, OFFSET).max() <= carry.max_acceleration * 1.001
     assert first_violation(tr.q, tr.dq, tr.ddq, used, tr.dt) is None

@@ -123,3 +123,18 @@ def test_malformed_files_are_input_errors(exported, tmp_path):
     bad_json.write_text(json.dumps(data))
     with pytest.raises(TampInputError, match="point 4: 'velocities'"):
         check_trajectory_file(bad_json)
+
+
+def test_the_manifest_lists_the_robots_limits_when_a_slowed_motion_comes_first(tmp_path):
+    """A carry records slowed limits in its own header; the manifest's per-group limits are the
+    loosest over the run's motions (the robot's), whichever motion comes first."""
+    base = base_limits()
+    path = np.array([[0.0, 0.0, 0.0], [1.0, 0.5, 0.3]])
+    slowed = base.scaled(0.5, 0.2)
+    export_motion([MotionSegment("base", time_stop_at_waypoints(path, slowed), slowed),
+                   MotionSegment("base", time_stop_at_waypoints(path[::-1], base), base)], tmp_path)
+    manifest = json.loads((tmp_path / "manifest.json").read_text())
+    assert manifest["limits"]["base"]["acceleration"] == pytest.approx(list(base.acceleration))
+    assert manifest["limits"]["base"]["velocity"] == pytest.approx(list(base.velocity))
+    first = read_trajectory_file(tmp_path / "000_base.json")
+    assert first.header["limits"]["acceleration"] == pytest.approx(list(slowed.acceleration))

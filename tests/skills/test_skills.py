@@ -132,7 +132,7 @@ def test_shared_bases_put_a_pose_that_reaches_pick_and_place_first(far_world):
     import numpy as np
 
     from robots.kinematics import shoulder_distance
-    from tamp.skills.candidates import REACH, shared_bases
+    from tamp.skills.candidates import REACH, drive_estimate, shared_bases, side_of
 
     w = far_world
     t = w.layout.table
@@ -142,10 +142,12 @@ def test_shared_bases_put_a_pose_that_reaches_pick_and_place_first(far_world):
     b = np.array([t.center[0] + 0.15, edge])
     first = shared_bases(w, a, b, current)[0]
     assert shoulder_distance(first, a) <= REACH and shoulder_distance(first, b) <= REACH
+    assert side_of(w, first) == side_of(w, current)  # the robot's side of the table: no drive round it
     far = np.array([t.center[0] + 1.8, edge])
     bases = shared_bases(w, a, far, current)
     assert not any(shoulder_distance(p, a) <= REACH and shoulder_distance(p, far) <= REACH for p in bases)
-    assert shoulder_distance(bases[0], a) <= shoulder_distance(bases[-1], a)
+    cost = [drive_estimate(w, current, p) for p in bases]  # none serves both: the nearest drive first
+    assert cost == sorted(cost)
 
 
 def test_a_pick_whose_next_command_is_never_feasible_says_why(far_world):
@@ -155,3 +157,32 @@ def test_a_pick_whose_next_command_is_never_feasible_says_why(far_world):
     out = pick(world, mp, "cup_0", then=lambda: Infeasible("place", "nowhere to put it (test)", ("cup_0",)),
                then_tries=1)
     assert not out and "and then a feasible next command (last: nowhere to put it (test)" in out.reason
+
+
+def test_a_pick_from_where_the_arm_was_left_goes_by_way_of_home_when_the_direct_transit_fails(far_world, monkeypatch):
+    """After a place on the table the arm stays out; when the next pick needs no drive but no
+    transit from there is found, the pick tucks first and transits from home."""
+    import numpy as np
+
+    from tamp.motion.planning import NoPathError
+    from tamp.skills.planner import MotionPlanner as Planner
+
+    world = far_world
+    mp = MotionPlanner(world)
+    real = Planner.arm_to
+    home = world.config.home
+
+    def only_from_home(self, goal, is_valid, kind, label, *args, **kwargs):
+        if kind == "transit" and label.startswith("pre-grasp") and np.abs(self.world.robot.arm_q() - home).max() > 1e-6:
+            raise NoPathError("no transit from here (test)", 1, 0)
+        return real(self, goal, is_valid, kind, label, *args, **kwargs)
+
+    monkeypatch.setattr(Planner, "arm_to", only_from_home)
+    with world.saved():
+        out_there = np.array(home, dtype=float)
+        out_there[0] += 0.3  # the arm turned away from home, as after a retreat
+        world.set_robot(arm=out_there)
+        cmd = pick(world, mp, "cup_0", bases=[world.robot.base_pose()])
+    assert cmd, cmd.message()
+    labels = [s.label for s in cmd.steps if hasattr(s, "motion")]
+    assert labels[0].startswith("tuck before the pre-grasp of cup_0") and labels[1].startswith("pre-grasp cup_0")
