@@ -285,13 +285,18 @@ class FeedbackLoop:
             return self._regroup_after(f, action, index, (bottom,), "give_up",
                                        f"{bottom} put back on the table and given up (no slot with any of "
                                        f"{len(avoid)} grasps)", cost)
-        top = riders[-1]
-        below = riders[-2] if len(riders) > 1 else bottom
+        return self._take_top_off(f, action, index, "put_back_unstack", "the stack put back on the table; ", cost)
+
+    def _take_top_off(self, f: SkillFailure, action: Action, index: int, remedy: str, prefix: str,
+                      cost: float) -> list[Action]:
+        """Take the top rider of the stack ``action`` names off the one below it (put back where it
+        stood), forbid that edge, deliver the rest as it is and regroup the others."""
+        objects = action.objects
+        top, below = objects[-1], objects[-2]
         cost += self._remedy("unstack", (top,), below, lambda: self.ex.unstack(top, below))
         self.forbidden.add((below, top))
-        return self._regroup_after(f, action, index, tuple(action.objects[:-1]), "put_back_unstack",
-                                   f"the stack put back on the table; {top} taken off {below} and put back; "
-                                   f"{below} > {top} forbidden", cost)
+        return self._regroup_after(f, action, index, tuple(objects[:-1]), remedy,
+                                   f"{prefix}{top} taken off {below} and put back; {below} > {top} forbidden", cost)
 
     def _answer_stack(self, f: SkillFailure, action: Action, queue: list[Action], index: int) -> list[Action]:
         oid, below = action.objects[0], action.target
@@ -365,13 +370,7 @@ class FeedbackLoop:
     def _answer_grasp_stack(self, f: SkillFailure, action: Action, queue: list[Action], index: int) -> list[Action]:
         bottom, riders = action.objects[0], list(action.objects[1:])
         if riders:
-            top = riders[-1]
-            below = riders[-2] if len(riders) > 1 else bottom
-            cost = self._remedy("unstack", (top,), below, lambda: self.ex.unstack(top, below))
-            self.forbidden.add((below, top))
-            partial = tuple(action.objects[:-1])
-            return self._regroup_after(f, action, index, partial, "unstack",
-                                       f"{top} taken off {below} and put back; {below} > {top} forbidden", cost)
+            return self._take_top_off(f, action, index, "unstack", "", 0.0)
         if self.ex.can_pick(bottom):
             self._give_up(bottom, f"it can be picked but no free cabinet slot can take it: {f.infeasible.message()}",
                           index, "grasp_stack")

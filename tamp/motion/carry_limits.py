@@ -16,7 +16,7 @@ The limit bounds the *held object's* horizontal acceleration, which is what the 
 for a base moving (x, y, yaw) with the stack at base-frame offset r, the held point accelerates
 with ``a_base + yaw'' J R r - yaw'^2 R r``; a blended base motion that turns while it drives
 adds those terms to the linear ones (up to 2.6 m/s^2 at the base's own limits with the stack
-0.8 m ahead), so limiting each axis alone is not enough. :func:`time_carry` times a base path
+0.8 m ahead), so limiting each axis alone is not enough. :func:`carry_timing` times a base path
 blended within the base's limits and slows it where the held point's peak is above the limit.
 """
 
@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from robots.limits import JointLimits
-from tamp.motion.timing import IsValid, time_blended, time_stop_at_waypoints
+from tamp.motion.timing import IsValid, time_blended_or_stop, time_stop_at_waypoints
 from tamp.motion.trajectory import BLENDED, DT, TimedTrajectory
 
 G = 9.81  # m/s^2
@@ -128,12 +128,6 @@ def _within(timer, limits: JointLimits, carry: CarryLimit, scaler
     return None
 
 
-def time_carry(path: np.ndarray, limits: JointLimits, carry: CarryLimit, is_valid: IsValid | None = None,
-               resolution: float = 0.02, dt: float = DT) -> TimedTrajectory:
-    """:func:`carry_timing`'s trajectory."""
-    return carry_timing(path, limits, carry, is_valid, resolution, dt)[0]
-
-
 def carry_timing(path: np.ndarray, limits: JointLimits, carry: CarryLimit, is_valid: IsValid | None = None,
                  resolution: float = 0.02, dt: float = DT) -> tuple[TimedTrajectory, JointLimits]:
     """The fastest of blended timing (:func:`tamp.motion.timing.time_blended`, with its re-checks and
@@ -142,17 +136,10 @@ def carry_timing(path: np.ndarray, limits: JointLimits, carry: CarryLimit, is_va
     the slowed limits it was timed within (what an export records, so a re-timing starts from them).
     Stop timing slowed in time always gets there."""
     def blend(lim):
-        from ruckig import RuckigError
-
-        try:
-            traj = time_blended(path, lim, is_valid=is_valid, resolution=resolution, dt=dt)
-            if traj.fell_back and "breaks a limit" in traj.note:  # often by a rounding hair at this scale:
-                lim = lim.scaled(0.998)
-                traj = time_blended(path, lim, is_valid=is_valid, resolution=resolution, dt=dt)
-        except RuckigError as exc:  # ruckig refused a segment's inputs (a rounding corner case): stop instead
-            stop = time_stop_at_waypoints(path, lim, dt)
-            note = f"blend refused by ruckig ({str(exc).strip().splitlines()[-1][:80]}): stop timing"
-            traj = TimedTrajectory(stop.q, stop.dq, stop.ddq, stop.dt, stop.timing, note, stop.waypoints, BLENDED)
+        traj = time_blended_or_stop(path, lim, is_valid, resolution, dt)
+        if traj.fell_back and "breaks a limit" in traj.note:  # often by a rounding hair at this scale:
+            lim = lim.scaled(0.998)
+            traj = time_blended_or_stop(path, lim, is_valid, resolution, dt)
         return traj, lim
 
     def stop(lim):
@@ -215,12 +202,6 @@ def held_object_demand(traj: TimedTrajectory, poses_at: PosesAt, stride: int = A
     a = np.gradient(v, t, axis=0)
     demand = (np.hypot(a[..., 0], a[..., 1]) + tilt) / np.maximum(0.05, 1.0 + a[..., 2] / G)
     return float(demand.max()), static
-
-
-def time_arm_carry(path: np.ndarray, limits: JointLimits, carry: CarryLimit, poses_at: PosesAt,
-                   dt: float = DT) -> TimedTrajectory:
-    """:func:`arm_carry_timing`'s trajectory."""
-    return arm_carry_timing(path, limits, carry, poses_at, dt)[0]
 
 
 def arm_carry_timing(path: np.ndarray, limits: JointLimits, carry: CarryLimit, poses_at: PosesAt,

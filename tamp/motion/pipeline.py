@@ -19,8 +19,8 @@ from robots.limits import JointLimits
 from tamp.motion.carry_limits import CarryLimit, carry_timing
 from tamp.motion.cartesian import ForwardKinematics, InverseKinematics, cartesian_path
 from tamp.motion.planning import IsValid, PlannedPath, plan_base_path, plan_joint_path
-from tamp.motion.timing import time_blended, time_stop_at_waypoints
-from tamp.motion.trajectory import BLENDED, TimedTrajectory
+from tamp.motion.timing import time_blended_or_stop, time_stop_at_waypoints
+from tamp.motion.trajectory import TimedTrajectory
 
 
 @runtime_checkable
@@ -52,19 +52,6 @@ class TimedMotion:
         return self.path.stats.simplify_s
 
 
-def _blended_or_stop(path: np.ndarray, limits: JointLimits, is_valid: IsValid, resolution: float) -> TimedTrajectory:
-    """Blended timing, or stop-at-waypoint timing (noted) when ruckig refuses a blended segment's
-    inputs, so a rounding corner case costs time instead of the run."""
-    from ruckig import RuckigError
-
-    try:
-        return time_blended(path, limits, is_valid=is_valid, resolution=resolution)
-    except RuckigError as exc:
-        traj = time_stop_at_waypoints(path, limits)
-        note = f"blend refused by ruckig ({str(exc).strip().splitlines()[-1][:80]}): stop timing"
-        return TimedTrajectory(traj.q, traj.dq, traj.ddq, traj.dt, traj.timing, note, traj.waypoints, BLENDED)
-
-
 def _planned_and_timed(kind: str, plan: Callable[[], PlannedPath], limits: JointLimits, is_valid: IsValid,
                        blended: bool, resolution: float, carry: CarryLimit | None = None) -> TimedMotion:
     """Run ``plan``, time its path (blended with a re-check, or stopping at waypoints; within a
@@ -78,7 +65,7 @@ def _planned_and_timed(kind: str, plan: Callable[[], PlannedPath], limits: Joint
         if carry is not None:
             traj, used = carry_timing(path.waypoints, limits, carry, is_valid=is_valid, resolution=resolution)
         elif blended:
-            traj = _blended_or_stop(path.waypoints, limits, is_valid, resolution)
+            traj = time_blended_or_stop(path.waypoints, limits, is_valid, resolution)
         else:
             traj = time_stop_at_waypoints(path.waypoints, limits)
         return TimedMotion(kind, path, traj, t1 - t0, time.perf_counter() - t1, used)

@@ -252,3 +252,17 @@ def time_blended(
         else:
             return TimedTrajectory(q, dq, ddq, dt, BLENDED, "", pts, BLENDED)
     return TimedTrajectory(safe.q, safe.dq, safe.ddq, dt, STOP_AT_WAYPOINTS, reason, pts, BLENDED)
+
+
+def time_blended_or_stop(path: np.ndarray, limits: JointLimits, is_valid: IsValid | None = None,
+                         resolution: float = 0.02, dt: float = DT) -> TimedTrajectory:
+    """:func:`time_blended`, or stop-at-waypoint timing (noted) when ruckig refuses a blended
+    segment's inputs, so a rounding corner case costs time instead of the run."""
+    from ruckig import RuckigError
+
+    try:
+        return time_blended(path, limits, is_valid=is_valid, resolution=resolution, dt=dt)
+    except RuckigError as exc:
+        stop = time_stop_at_waypoints(path, limits, dt)
+        note = f"blend refused by ruckig ({str(exc).strip().splitlines()[-1][:80]}): stop timing"
+        return TimedTrajectory(stop.q, stop.dq, stop.ddq, dt, stop.timing, note, stop.waypoints, BLENDED)

@@ -106,20 +106,15 @@ def test_a_held_stack_no_slot_takes_is_put_back_unstacked_and_everything_deliver
     its bottom stood, takes the top rider off, forbids that edge and regroups: all is delivered."""
     import numpy as np
 
-    from tamp.execution import actions
-    from tamp.skills import Infeasible
-
-    real_transport = actions.ActionExecutor.transport
     refused: list[tuple[str, ...]] = []
 
-    def no_slot_for_stacks(self, action, xy):
+    def stacks(executor, action) -> bool:
         if len(action.objects) > 1:
             refused.append(tuple(action.objects))
-            raise actions.SkillFailure("transport", Infeasible("place", "no base pose and yaw puts it in its "
-                                                               "cabinet slot (injected)", action.objects), holding=True)
-        return real_transport(self, action, xy)
+            return True
+        return False
 
-    monkeypatch.setattr(actions.ActionExecutor, "transport", no_slot_for_stacks)
+    _no_slot_when(monkeypatch, stacks)
     scene = sim_scene(["saucer", "cup"])
     report = execute_scene(scene, RunOptions(method="heuristic", progress=False))
     assert refused and refused[0] == ("saucer_0", "cup_0")
@@ -138,20 +133,15 @@ def test_a_lone_object_no_slot_takes_is_put_back_and_picked_again_with_another_g
     different grasp, then delivered; nothing is given up."""
     import numpy as np
 
-    from tamp.execution import actions
-    from tamp.skills import Infeasible
-
-    real_transport = actions.ActionExecutor.transport
     refused: list[str] = []
 
-    def once_no_slot(self, action, xy):
-        if action.objects == ("cup_0",) and (not refused or refused[0] == self.held_grasp):  # every slot
-            refused.append(self.held_grasp)
-            raise actions.SkillFailure("transport", Infeasible("place", "no base pose and yaw puts cup_0 in its "
-                                                               "cabinet slot (injected)", action.objects), holding=True)
-        return real_transport(self, action, xy)
+    def first_grasp_of_the_cup(executor, action) -> bool:
+        if action.objects == ("cup_0",) and (not refused or refused[0] == executor.held_grasp):  # every slot
+            refused.append(executor.held_grasp)
+            return True
+        return False
 
-    monkeypatch.setattr(actions.ActionExecutor, "transport", once_no_slot)
+    _no_slot_when(monkeypatch, first_grasp_of_the_cup)
     scene = sim_scene(["saucer", "cup"])
     report = execute_scene(scene, RunOptions(method="standard", progress=False))
     first = refused[0]
@@ -162,3 +152,20 @@ def test_a_lone_object_no_slot_takes_is_put_back_and_picked_again_with_another_g
     assert len(grasps) == 2 and f"({first})" in grasps[0] and f"({first})" not in grasps[1]
     assert report.success and not report.given_up, [f.message() for f in report.failures]
     assert np.all([c.ok for c in report.final_checks])
+
+
+def _no_slot_when(monkeypatch, refuse) -> None:
+    """Fault injection: ``ActionExecutor.transport`` finds no slot (with the stack held) whenever
+    ``refuse(executor, action)`` says so, else plans as usual."""
+    from tamp.execution import actions
+    from tamp.skills import Infeasible
+
+    real_transport = actions.ActionExecutor.transport
+
+    def transport(self, action, xy):
+        if refuse(self, action):
+            raise actions.SkillFailure("transport", Infeasible("place", "no base pose and yaw puts it in its "
+                                                               "cabinet slot (injected)", action.objects), holding=True)
+        return real_transport(self, action, xy)
+
+    monkeypatch.setattr(actions.ActionExecutor, "transport", transport)

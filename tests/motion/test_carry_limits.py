@@ -9,11 +9,11 @@ from tamp.motion.carry_limits import (
     TRACKING_LIMIT,
     CarryLimit,
     G,
+    carry_timing,
     friction_acceleration_limit,
     held_point_acceleration,
     scaled_base_limits,
     stack_acceleration_limit,
-    time_carry,
 )
 from tamp.motion.limit_check import first_violation
 from tamp.motion.timing import time_blended, time_stop_at_waypoints
@@ -72,7 +72,7 @@ def test_carry_timing_keeps_the_held_point_within_the_limit_where_a_plain_blend_
     carry = CarryLimit(OFFSET, 1.2)
     plain = time_blended(PATH, lim)
     assert held_point_acceleration(plain, OFFSET).max() > 1.5  # the unbounded blend is too harsh
-    tr = time_carry(PATH, lim, carry)
+    tr, _ = carry_timing(PATH, lim, carry)
     peak = held_point_acceleration(tr, OFFSET).max()
     assert peak <= carry.max_acceleration * 1.001
     assert first_violation(tr.q, tr.dq, tr.ddq, lim, tr.dt) is None
@@ -85,7 +85,7 @@ def test_carry_timing_keeps_the_held_point_within_the_limit_where_a_plain_blend_
 def test_carry_timing_at_the_derived_limit_beats_stopping_at_waypoints():
     lim = base_limits()
     carry = CarryLimit(OFFSET, stack_acceleration_limit([0.5, 0.5, 0.5]))
-    tr = time_carry(PATH, lim, carry)
+    tr, _ = carry_timing(PATH, lim, carry)
     stop = time_stop_at_waypoints(PATH, lim)
     assert held_point_acceleration(tr, OFFSET).max() <= carry.max_acceleration * 1.001
     assert tr.duration < 0.97 * stop.duration
@@ -93,7 +93,7 @@ def test_carry_timing_at_the_derived_limit_beats_stopping_at_waypoints():
 
 def test_a_generous_limit_leaves_the_blend_as_it_is():
     lim = base_limits()
-    tr = time_carry(PATH, lim, CarryLimit(OFFSET, 50.0))
+    tr, _ = carry_timing(PATH, lim, CarryLimit(OFFSET, 50.0))
     plain = time_blended(PATH, lim)
     assert tr.samples == plain.samples
     np.testing.assert_array_equal(tr.q, plain.q)
@@ -125,7 +125,7 @@ def _analytic_demand(traj) -> float:
 
 def test_arm_carry_timing_keeps_the_riders_demand_within_the_limit_and_is_slower_than_full_speed():
     from robots.config import arm_limits
-    from tamp.motion.carry_limits import held_object_demand, time_arm_carry
+    from tamp.motion.carry_limits import arm_carry_timing, held_object_demand
 
     lim = arm_limits()
     path = np.zeros((3, 7))
@@ -135,7 +135,7 @@ def test_arm_carry_timing_keeps_the_riders_demand_within_the_limit_and_is_slower
     peak_fast, _ = held_object_demand(fast, _held_poses())
     assert peak_fast > carry.max_acceleration  # full speed flings them
     assert peak_fast == pytest.approx(_analytic_demand(fast), rel=0.03)  # the finite differences are right
-    slow = time_arm_carry(path, lim, carry, _held_poses())
+    slow, _ = arm_carry_timing(path, lim, carry, _held_poses())
     peak, static = held_object_demand(slow, _held_poses())
     assert peak <= carry.max_acceleration and static == pytest.approx(0.0, abs=1e-9)
     assert _analytic_demand(slow) <= carry.max_acceleration * 1.02
@@ -145,12 +145,12 @@ def test_arm_carry_timing_keeps_the_riders_demand_within_the_limit_and_is_slower
 
 def test_arm_carry_timing_refuses_a_path_that_tilts_the_held_object():
     from robots.config import arm_limits
-    from tamp.motion.carry_limits import RiderSlipError, time_arm_carry
+    from tamp.motion.carry_limits import RiderSlipError, arm_carry_timing
 
     path = np.zeros((2, 7))
     path[1, 1] = 0.3  # tilts the held object by 0.3 rad: g sin(0.3) = 2.9 m/s^2 at rest
     with pytest.raises(RiderSlipError, match="tilts"):
-        time_arm_carry(path, arm_limits(), CarryLimit((0.8, 0.0), 1.8), _held_poses(tilt_gain=1.0))
+        arm_carry_timing(path, arm_limits(), CarryLimit((0.8, 0.0), 1.8), _held_poses(tilt_gain=1.0))
 
 
 def test_a_blend_ruckig_refuses_falls_back_to_slowed_stops_within_the_carry_limit(monkeypatch):
@@ -158,14 +158,14 @@ def test_a_blend_ruckig_refuses_falls_back_to_slowed_stops_within_the_carry_limi
     the run and not the riders: the stop-timed options are slowed within the carry limit too."""
     from ruckig import RuckigError
 
-    from tamp.motion import carry_limits
+    from tamp.motion import timing
 
     def refuse(*args, **kwargs):
         raise RuckigError("[ruckig] target velocity -1.000000 of DoF 0 undercuts its minimum velocity limit")
 
-    monkeypatch.setattr(carry_limits, "time_blended", refuse)
+    monkeypatch.setattr(timing, "time_blended", refuse)
     carry = CarryLimit(OFFSET, 1.2)
-    tr, used = carry_limits.carry_timing(PATH, base_limits(), carry)
+    tr, used = carry_timing(PATH, base_limits(), carry)
     assert tr.timing == "stop_at_waypoints" and "blend refused by ruckig" in tr.note
     assert held_point_acceleration(tr, OFFSET).max() <= carry.max_acceleration * 1.001
     assert first_violation(tr.q, tr.dq, tr.ddq, used, tr.dt) is None
