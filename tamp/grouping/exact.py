@@ -25,7 +25,9 @@ first incumbent at most that plan time (e.g. relax's), for time-to-equal-quality
 
 Options: time_limit_s (10.0), workers (1), seed (drawn from rng), hint (True), hint_from
 (``relax`` or ``heuristic``), stop_at_bound (True), target_s (0: off), cost_scale (1e6).
-Deterministic for a fixed seed while the time limit is not reached (one worker).
+``time_limit_s`` is CP-SAT's deterministic time (its work units, about seconds on an idle core),
+with a wall-clock backstop of ``WALL_BACKSTOP`` times that: with one worker a seed gives the same
+plan on a loaded machine too, limit reached or not.
 """
 
 from __future__ import annotations
@@ -48,6 +50,7 @@ from tamp.grouping.relax import solve as relax_solve
 OPTIMALITY_TOL = 1e-6
 WEIGHT_SCALE = 1_000_000
 FLOAT_NOISE = 1e-9
+WALL_BACKSTOP = 10.0  # the wall-clock limit, in deterministic time limits
 DEFAULTS: dict[str, Any] = {"time_limit_s": 10.0, "workers": 1, "seed": None, "hint": True, "stop_at_bound": True,
                             "target_s": 0.0, "cost_scale": 1e6}
 HINT_SOURCES = ("relax", "heuristic")
@@ -171,7 +174,8 @@ def solve(problem: GroupingProblem, rng: np.random.Generator, options: Mapping[s
                     cp.AddHint(load[obj], total)
 
     solver = cp_model.CpSolver()
-    solver.parameters.max_time_in_seconds = time_limit
+    solver.parameters.max_deterministic_time = time_limit
+    solver.parameters.max_time_in_seconds = WALL_BACKSTOP * time_limit
     solver.parameters.num_workers = int(opts["workers"])
     solver.parameters.random_seed = seed
     watch = _Incumbents(model.const, scale, cheap_bound if opts["stop_at_bound"] else -math.inf, opts["target_s"])
