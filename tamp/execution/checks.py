@@ -1,4 +1,5 @@
-"""Physics checks of a run as report records: rest on the intended support, stack intact, in slot.
+"""Physics checks of a run as report records: rest on the intended support, stack intact, in slot,
+and the bystanders (objects an action does not handle, which it must leave where they stood).
 
 Wraps the world's checks (:func:`scenes.world_physics.check_rest`) and measures a carried stack's
 riders against the grasped object (the same slip measure as :func:`scenes.world_physics.drive_base`).
@@ -12,6 +13,8 @@ from tamp.execution.report import CheckRecord
 
 SLIP_TOL = 0.005  # m: the least slip that breaks a carried stack (what physics jitter stays under)
 SLOT_TOL = 0.02  # m: a stack's bottom this close to its slot centre is "in its slot"
+BYSTANDER_TOL = 0.005  # m: an object the action does not handle moving more than this is recorded
+KNOCKED_TOL, KNOCKED_TILT = 0.02, 0.26  # m, rad (15 deg): a bystander moved or tilted beyond this was knocked
 # A rider is intact while its contact area still lies on the object below it: it may slide up to
 # scenes.world_physics.support_tolerance(lower, upper) (at least SLIP_TOL) relative to the grasped
 # object (a box slid 12.8 mm on a 45 cm tray during a carry, still on the tray); a rider is in its
@@ -50,6 +53,28 @@ def stack_intact_records(world, before: dict[str, np.ndarray], stage: str) -> li
         reasons = () if slip <= tol else (f"slid {slip * 1000:.1f} mm on the carried stack during {stage} "
                                           f"(more than the {tol * 1000:.0f} mm that keep it on {below})",)
         out.append(CheckRecord("stack_intact", r, world.grasp.object_id, slip <= tol, slip, reasons))
+    return out
+
+
+def bystander_records(world, before: dict[str, np.ndarray], handled, stage: str) -> list[CheckRecord]:
+    """One record per object not in ``handled`` (nor held) that moved more than :data:`BYSTANDER_TOL`
+    since ``before`` (poses by object id): nudged (ok) or knocked (moved beyond :data:`KNOCKED_TOL`
+    or tilted beyond :data:`KNOCKED_TILT`: not ok). A carried stack grazing a mug knocked it off the
+    table, and the run only found out when the mug could not be picked."""
+    held = set(world.grasp.held) if world.grasp is not None else set()
+    out = []
+    for oid, pose in sorted(before.items()):
+        if oid in handled or oid in held:
+            continue
+        now = world.object_pose(oid)
+        moved = float(np.linalg.norm(now[:3, 3] - pose[:3, 3]))
+        if moved <= BYSTANDER_TOL:
+            continue
+        tilt = float(np.arccos(np.clip(now[:3, 2] @ pose[:3, 2], -1.0, 1.0)))
+        knocked = moved > KNOCKED_TOL or tilt > KNOCKED_TILT
+        what = "knocked" if knocked else "nudged"
+        reason = f"{what}: moved {moved * 1000:.1f} mm, tilted {np.degrees(tilt):.1f} deg during {stage}"
+        out.append(CheckRecord("bystander", oid, stage, not knocked, moved, (reason,)))
     return out
 
 

@@ -19,6 +19,8 @@ time its extra motions took):
   :data:`REGRASPS` times), then given up;
 - an object that still cannot be picked when retried is *given up*: the run delivers everything
   else, and the report names it and why (the run is not a success).
+Objects an action does not handle are watched (``bystander`` check records, which do not fail the
+action): one knocked away is named with that record if it cannot be picked later.
 A failed physics check is answered too: a ``stack`` whose object did not come to rest on its support
 is recovered (the object left where it fell if it stands on the table, else taken off and put back;
 the edge forbidden, the rest regrouped); a failed check on a stack already held or in its slot
@@ -32,6 +34,7 @@ from dataclasses import dataclass, field
 
 from robots.kinematics import yaw_of
 from tamp.execution.actions import ActionExecutor, SkillFailure
+from tamp.execution.checks import bystander_records
 from tamp.execution.motion_steps import ExecutionError
 from tamp.execution.replanning import SlotBook, finishing_actions, regroup
 from tamp.execution.report import ActionRecord, CheckRecord, Failure, Replan
@@ -72,6 +75,7 @@ class FeedbackLoop:
         self.state = RunState()
         self.progress = progress
         self.group_base = 0
+        self.knocked: dict[str, str] = {}  # object -> how an action that did not handle it knocked it away
 
     # --- helpers ------------------------------------------------------------------------------
     def _poses(self, ids) -> dict[str, tuple[float, float, float]]:
@@ -117,6 +121,8 @@ class FeedbackLoop:
         self.state.replans.append(Replan(action_index, trigger, tuple(objects), reason, remedy, detail, float(cost)))
 
     def _give_up(self, oid: str, reason: str, index: int, kind: str) -> None:
+        if oid in self.knocked:
+            reason += f" (it was {self.knocked[oid]})"
         self.state.given_up.append(oid)
         self.deferred.discard(oid)
         self.state.failures.append(Failure(index, kind, oid, "given up", reason))
@@ -135,6 +141,7 @@ class FeedbackLoop:
             action = queue.pop(0)
             index = len(self.state.records)
             start = self.steps.clock
+            before = self.world.object_poses()
             if self.progress is not None:
                 self.progress(action)
             try:
@@ -171,10 +178,11 @@ class FeedbackLoop:
                 return self._stop(Failure(index, action.kind, exc.object_id or (action.objects[0] if action.objects else ""),
                                           exc.stage, exc.reason), queue)
             ok = all(c.ok for c in checks)
+            checks = list(checks) + self._bystanders(before, action, index)
             if ok:
                 self._record(index, action, start, ok, checks)
                 continue
-            bad = next(c for c in checks if not c.ok)
+            bad = next(c for c in checks if not c.ok and c.kind != "bystander")
             failure = Failure(index, action.kind, bad.object_id, f"{bad.kind} check", "; ".join(bad.reasons) or "check failed")
             if action.kind == "stack":  # the object is not where it was put: take it back, forbid the edge, regroup
                 self._record(index, action, start, False, checks, replanned=True)
@@ -193,6 +201,15 @@ class FeedbackLoop:
                 continue
             return self._stop(failure, queue)
         return self.state
+
+    def _bystanders(self, before, action: Action, index: int) -> list[CheckRecord]:
+        """Records of the objects ``action`` moved without handling them; the knocked ones are remembered."""
+        what = f"action {index} ({action.kind} {action.objects[0] if action.objects else ''})".replace(" )", ")")
+        records = bystander_records(self.world, before, {*action.objects, action.target}, what)
+        for c in records:
+            if not c.ok:
+                self.knocked[c.object_id] = c.reasons[0]
+        return records
 
     def _stop(self, failure: Failure, queue: list[Action]) -> RunState:
         """End the run at ``failure``: the actions left are recorded as not executed."""

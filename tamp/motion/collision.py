@@ -10,7 +10,9 @@ question, which must agree:
   obstacle body) pair.
 
 A state collides when any checked pair is closer than ``clearance`` (m; 0 = touching is still
-free, any penetration is not; a small negative value tolerates numerical contact). Held objects
+free, any penetration is not; a small negative value tolerates numerical contact). With
+``held_clearance`` a held body must also keep that gap to the ``gap_bodies`` (e.g. the tableware a
+carried stack passes over), except the pairs in ``gap_exempt`` (already that close at the start). Held objects
 follow their robot link with a fixed offset; contacts between held objects (a carried stack) and
 with the gripper links are allowed.
 """
@@ -70,6 +72,9 @@ class CollisionChecker:
         method: str = BROADPHASE,
         allowed: Iterable[tuple[int, int]] = (),
         before_check: Callable[[str], None] | None = None,
+        held_clearance: float = 0.0,
+        gap_bodies: Iterable[int] = (),
+        gap_exempt: Iterable[tuple[int, int]] = (),
     ) -> None:
         if method not in (BROADPHASE, PAIRWISE):
             raise ValueError(f"collision method {method!r}: use {BROADPHASE!r} or {PAIRWISE!r}")
@@ -88,12 +93,16 @@ class CollisionChecker:
         self.seconds = 0.0  # wall time spent answering checks
         self._zero_velocities = [[0.0] for _ in self.joints]
         self.before_check = before_check  # e.g. the world switching its collision filter masks
+        self.held_clearance = float(held_clearance)
+        self.gap_bodies = tuple(sorted(frozenset(gap_bodies) & self._obstacle_set))
+        self.gap_exempt = frozenset(gap_exempt)
 
     def with_method(self, method: str) -> CollisionChecker:
         """The same checker answering with the other method (for the agreement benchmark)."""
         return CollisionChecker(self.client, self.robot, self.joints, self.obstacles, self.self_pairs,
                                 self.attachments, self.clearance, method,
-                                [tuple(p) for p in self.allowed], self.before_check)
+                                [tuple(p) for p in self.allowed], self.before_check,
+                                self.held_clearance, self.gap_bodies, self.gap_exempt)
 
     def current_state(self) -> np.ndarray:
         """The checked joints' positions now (to put the robot back after planning)."""
@@ -164,7 +173,30 @@ class CollisionChecker:
         return self._hits(first, keep)
 
     def _hits(self, first: bool, keep: Keep | None) -> list[Hit]:
-        return (self._broadphase_hits if self.method == BROADPHASE else self._pairwise_hits)(first, keep)
+        hits = (self._broadphase_hits if self.method == BROADPHASE else self._pairwise_hits)(first, keep)
+        if (hits and first) or self.held_clearance <= 0.0 or not self.gap_bodies:
+            return hits
+        return hits + self._gap_hits(first, keep)
+
+    def held_gaps(self) -> list[Hit]:
+        """(held body, gap body) pairs closer than ``held_clearance`` in the current state, exemptions ignored."""
+        return self._gap_hits(False, None, exempt=False)
+
+    def _gap_hits(self, first: bool, keep: Keep | None, exempt: bool = True) -> list[Hit]:
+        """Held bodies closer than ``held_clearance`` to a gap body (closest points per pair: ~2 us when far)."""
+        cid, c = self.client, self.held_clearance
+        hits: list[Hit] = []
+        for att in self.attachments:
+            for other in self.gap_bodies:
+                if frozenset((att.body, other)) in self.allowed or (exempt and (att.body, other) in self.gap_exempt):
+                    continue
+                for p in pb.getClosestPoints(att.body, other, c, physicsClientId=cid):
+                    hit = (p[1], p[3], p[2], p[4], p[8])
+                    if keep is None or keep(hit):
+                        hits.append(hit)
+                        if first:
+                            return hits
+        return hits
 
     def in_collision(self, q: np.ndarray) -> bool:
         t0 = time.perf_counter()

@@ -63,11 +63,14 @@ def world_checker(
     clearance: float = -WORLD_TOLERANCE,
     method: str = BROADPHASE,
     allowed: Iterable[tuple[str, str]] = (),
+    held_clearance: float = 0.0,
 ) -> CollisionChecker:
     """A checker moving the arm (``group='arm'``) or the base (``'base'``) of ``world``'s robot.
 
     ``allowed``: pairs of names whose contacts are ignored, each 'robot', an object id, 'table',
     'cabinet' or 'floor' (e.g. ('plate_0', 'table') while lifting plate_0 off the table).
+    ``held_clearance``: the gap (m) held objects must keep to every other object, except those
+    they are already that close to now (a carried stack must not graze what it passes over).
     """
     if group not in ("arm", "base"):
         raise ValueError(f"group {group!r}: use 'arm' or 'base'")
@@ -93,8 +96,14 @@ def world_checker(
             )
         world.collision_mode("query" if m == BROADPHASE else "physics")
 
-    return CollisionChecker(world.client, robot.body, joints, obstacles, world.self_collision_pairs,
-                            held_attachments(world), clearance, method, pairs, use_world_masks)
+    others = [o.body for oid, o in world.objects.items() if oid not in held_now]
+    checker = CollisionChecker(world.client, robot.body, joints, obstacles, world.self_collision_pairs,
+                               held_attachments(world), clearance, method, pairs, use_world_masks,
+                               held_clearance, others if held_now else ())
+    if held_now and held_clearance > 0.0:
+        use_world_masks(method)
+        checker.gap_exempt = frozenset((h[0], h[2]) for h in checker.held_gaps())
+    return checker
 
 
 def _name(world, body: int, link: int) -> str:

@@ -33,6 +33,8 @@ MATCHED_BACKOFFS = (0.0, 0.05, 0.10, 0.15, 0.20, 0.30)  # m: the matched base, t
 RIDER_TRANSFER = 0.6  # m: with riders on board, the farthest the hand may move relative to the base (its timing keeps them: MotionPlanner._rider_timed)
 CARRY = "carry"
 NEIGHBOUR_CLEARANCE = 0.008  # m a placed object keeps from other objects on the table or in the cabinet
+CARRY_CLEARANCE = 0.015  # m a carried object keeps from the objects it passes (a 3-high stack lifted 10 cm
+# swept a 10 cm mug off the table end with a touching-only check: generated scene n15 H4 seed 9427)
 NEIGHBOUR = "a neighbour within"  # the reason a place candidate too close to another object is counted under
 
 
@@ -122,7 +124,7 @@ def _plan(world, mp: MotionPlanner, oid: str, support: str, base, q_pre, tcp, op
     arm0 = world.robot.arm_q()
     try:
         try:
-            m = mp.drive(base, mp.checker("base"), f"carry {oid} {_to(support)}", mode, CARRY)
+            m = mp.drive(base, mp.checker("base", held_clearance=CARRY_CLEARANCE), f"carry {oid} {_to(support)}", mode, CARRY)
             steps = [m] if m is not None else []
         except PlanningFailure:
             # around the table the lifted arm would sweep over the objects: tuck it (the object held
@@ -134,7 +136,8 @@ def _plan(world, mp: MotionPlanner, oid: str, support: str, base, q_pre, tcp, op
             stage = "tuck"
             steps = list(tuck(world, mp, f"tuck {oid} before carrying it", mode, CARRY))
             stage = "drive"
-            m = mp.drive(base, mp.checker("base"), f"carry {oid} {_to(support)} (arm tucked)", mode, CARRY)
+            m = mp.drive(base, mp.checker("base", held_clearance=CARRY_CLEARANCE),
+                         f"carry {oid} {_to(support)} (arm tucked)", mode, CARRY)
             steps += [m] if m is not None else []
         stage = "transfer"
         steps.append(mp.arm_to(q_pre, mp.checker(), "transfer", f"above the place of {oid}", mode))

@@ -43,11 +43,12 @@ class MotionPlanner:
         y_hi = max(t.center[1] + t.size[1] / 2, c.center[1] + c.size[1] / 2) + BASE_MARGIN
         self.base_bounds = ((x_lo, x_hi), (y_lo, y_hi))
 
-    def checker(self, group: str = "arm", allowed=()):
-        """A collision checker for the world as it is now (make a new one after attach/detach)."""
+    def checker(self, group: str = "arm", allowed=(), held_clearance: float = 0.0):
+        """A collision checker for the world as it is now (make a new one after attach/detach);
+        ``held_clearance``: the gap held objects keep to the other objects (world_checker)."""
         from tamp.motion.world_adapter import world_checker
 
-        return world_checker(self.world, group, allowed=allowed)
+        return world_checker(self.world, group, allowed=allowed, held_clearance=held_clearance)
 
     def ik(self, pose: np.ndarray, seeds, is_valid, attempts: int = 6) -> np.ndarray | None:
         """A valid IK solution at the current base (deterministic restarts), or None."""

@@ -169,3 +169,43 @@ def _no_slot_when(monkeypatch, refuse) -> None:
         return real_transport(self, action, xy)
 
     monkeypatch.setattr(actions.ActionExecutor, "transport", transport)
+
+
+def test_an_object_knocked_away_by_an_action_that_does_not_handle_it_is_named(monkeypatch):
+    """Fault injection: during the first grasp of a stack an object on the table that it does not
+    handle is knocked onto the floor (as a carried stack grazing it would). The action records a
+    failed ``bystander`` check naming it; it cannot be picked from the floor, so it is given up with
+    the knock in the reason, and the rest is delivered."""
+    import numpy as np
+
+    from tamp.execution import actions
+
+    real_grasp = actions.ActionExecutor.grasp_stack
+    knocked: list[str] = []
+
+    def grasp_and_knock(self, action, xy):
+        checks = real_grasp(self, action, xy)
+        if not knocked:
+            w = self.world
+            oid = max(o for o in w.objects if o not in action.objects)
+            pose = w.object_pose(oid).copy()
+            lo = w.layout.table.center[0] - w.layout.table.size[0] / 2
+            pose[:3, 3] = (lo - 3.0, 0.0, 0.05)  # on the floor, beyond where the base may drive
+            w.objects[oid].set_pose(w.client, pose)
+            knocked.append(oid)
+        return checks
+
+    monkeypatch.setattr(actions.ActionExecutor, "grasp_stack", grasp_and_knock)
+    scene = sim_scene(["saucer", "cup", "mug"])
+    report = execute_scene(scene, RunOptions(method="heuristic", progress=False))
+    (oid,) = knocked
+    first = next(a for a in report.actions if a.kind == "grasp_stack")
+    (bystander,) = [c for c in first.checks if c.kind == "bystander"]
+    assert bystander.object_id == oid and not bystander.ok and bystander.value > 2.0
+    assert first.success  # the grasp itself was fine
+    assert not report.success and report.given_up == (oid,)
+    (failure,) = report.failures
+    assert failure.object_id == oid and "knocked: moved" in failure.reason
+    rest = sorted(o for g in report.groups for o in g)
+    assert rest == sorted(o for o in scene.ids if o != oid)
+    assert np.all([c.ok for c in report.final_checks])

@@ -148,3 +148,42 @@ def test_held_objects_are_in_the_collision_model():
         world.set_object_pose("cup_0", cup)
         world.set_robot(arm=q)
         assert is_collision_free(world)
+
+
+@pytest.mark.parametrize("method", ["broadphase", "pairwise"])
+def test_held_objects_keep_their_clearance_to_other_objects(world, method):
+    """A held object may not pass within ``held_clearance`` of another object, except one it is
+    already that close to when the checker is made; without the clearance touching-only counts."""
+    import pybullet as pb
+
+    held, other = sorted(world.objects)[:2]
+    home = world.config.home
+    world.set_robot(arm=home)
+    pose = world.robot.tcp_transform()
+    pose[2, 3] -= 0.05
+    world.set_object_pose(held, pose)
+    world.attach(held, riders=[])
+    hb, ob = world.objects[held].body, world.objects[other].body
+
+    def put_other(gap: float) -> None:  # ``other`` straight below the held object, ``gap`` m apart
+        p = world.object_pose(held)
+        p[2, 3] -= 0.5
+        world.set_object_pose(other, p)
+        now = min(c[8] for c in pb.getClosestPoints(hb, ob, 1.0, physicsClientId=world.client))
+        p[2, 3] += now - gap
+        world.set_object_pose(other, p)
+
+    try:
+        put_other(0.05)
+        far = world_checker(world, method=method, held_clearance=0.015)
+        assert far(home)
+        put_other(0.008)
+        assert not far(home)  # 8 mm below the carried object: too close
+        assert far.contacts()
+        assert world_checker(world, method=method)(home)  # touching-only: free
+        assert world_checker(world, method=method, held_clearance=0.015)(home)  # already that close: exempt
+        put_other(0.02)
+        assert far(home)
+    finally:
+        world.detach()
+        world.reset()
