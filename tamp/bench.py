@@ -1,7 +1,8 @@
 """``tamp bench``: the paper's Tables I-III for any set of grouping methods, side by side.
 
 Each (n, H) setting draws the first ``--scenes`` scenes of the reproducible test split
-(tamp.generator.dataset), runs every method on every scene in worker processes, and reports the
+(tamp.generator.dataset), runs every method on every scene in worker processes (chunks of scenes on
+`tamp batch`'s local or Ray backend, tamp.batch.jobs), and reports the
 paper's columns (N_g, T_1, T_2) plus reduction vs Standard and gap to the exact optimum where the
 exact solver proved optimality on that scene.
 """
@@ -17,7 +18,6 @@ import sys
 from collections import defaultdict
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
-from multiprocessing import get_context
 from typing import Any
 
 from tamp.atomic_write import write_json_atomic, write_text_atomic
@@ -64,6 +64,40 @@ def _run_scene(job: tuple[int, int, int, tuple[str, ...], dict[str, dict[str, An
     return out
 
 
+def _run_chunk(payload: dict[str, Any]) -> dict[str, Any]:
+    """Worker entry point: every scene job of one chunk, or the error that stopped it."""
+    try:
+        return {"results": [r.__dict__ for job in payload["jobs"] for r in _run_scene(tuple(job))]}
+    except Exception as exc:  # reported by the parent with the chunk's scenes
+        return {"error": f"{type(exc).__name__}: {exc}"}
+
+
+def _chunk_failed(chunk: BenchChunk, status: str, reason: str, wall_s: float) -> dict[str, Any]:
+    return {"error": f"{status}: {reason}"}
+
+
+@dataclass(frozen=True)
+class BenchChunk:
+    """A few consecutive scenes of a bench, one job of the batch backends (a process per chunk)."""
+
+    jobs: tuple[tuple, ...]
+    deadline_s: float | None = None
+
+    @property
+    def id(self) -> str:
+        n, h, i = self.jobs[0][:3]
+        return f"n{n}_h{h}_{i}+{len(self.jobs)}"
+
+    def payload(self) -> dict[str, Any]:
+        return {"jobs": [list(j) for j in self.jobs]}
+
+
+def bench_chunks(jobs: Sequence[tuple], workers: int) -> list[BenchChunk]:
+    """``jobs`` in about 4 chunks per worker (each chunk's process start is paid once)."""
+    size = max(1, math.ceil(len(jobs) / (4 * workers)))
+    return [BenchChunk(tuple(jobs[k:k + size])) for k in range(0, len(jobs), size)]
+
+
 def run_bench(
     objects: Sequence[int],
     heights: Sequence[int],
@@ -74,8 +108,14 @@ def run_bench(
     options: dict[str, dict[str, Any]] | None = None,
     progress: bool = True,
     chain_fraction: float | None = None,
+    backend: str = "local",
+    address: str | None = None,
 ) -> list[SceneResult]:
-    """Run every method on every scene of every setting; results in a fixed order."""
+    """Run every method on every scene of every setting; results in a fixed order.
+
+    One worker on the local backend runs in this process; otherwise chunks of scenes go through
+    the batch runner's backends (tamp.batch.local or tamp.batch.ray_backend), as ``tamp batch``'s
+    tasks do. The results do not depend on the backend, the workers or the chunking."""
     from tamp.generator import DEFAULT_CHAIN_FRACTION
 
     fraction = DEFAULT_CHAIN_FRACTION if chain_fraction is None else chain_fraction
@@ -83,19 +123,37 @@ def run_bench(
     results: list[SceneResult] = []
     from tqdm import tqdm
 
-    from tamp.batch.runner import cap_workers
+    from tamp.batch.jobs import JobKind
+    from tamp.batch.runner import BACKENDS, cap_workers
 
+    if backend not in BACKENDS:
+        raise TampInputError(f"--backend {backend!r}: use one of {', '.join(BACKENDS)}")
     workers = cap_workers(workers, len(jobs))  # never more processes than scenes or cores
     bar = tqdm(total=len(jobs), desc="scenes", unit="scene", file=sys.stderr, disable=not progress)
-    if workers <= 1:
+    if workers <= 1 and backend == "local":
         for job in jobs:
             results.extend(_run_scene(job))
             bar.update(1)
     else:
-        with get_context("spawn").Pool(workers) as pool:
-            for chunk in pool.imap_unordered(_run_scene, jobs):
+        chunks = bench_chunks(jobs, workers)
+        kind = JobKind(_run_chunk, dict, _chunk_failed)
+        if backend == "ray":
+            from tamp.batch.ray_backend import run_ray
+
+            stream = run_ray(chunks, workers, address, kind)
+        else:
+            from tamp.batch.local import run_local
+
+            stream = run_local(chunks, workers, kind)
+        try:
+            for record in stream:
+                if "error" in record:
+                    raise RuntimeError(f"tamp bench: a chunk of scenes failed: {record['error']}")
+                chunk = [SceneResult(**row) for row in record["results"]]
                 results.extend(chunk)
-                bar.update(1)
+                bar.update(len({(r.n, r.height, r.index) for r in chunk}))
+        finally:
+            stream.close()
     bar.close()
     order = {m: k for k, m in enumerate(methods)}
     results.sort(key=lambda r: (r.n, r.height, r.index, order[r.method]))
@@ -197,6 +255,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--methods", nargs="+", default=list(DEFAULT_METHODS))
     p.add_argument("--workers", type=WORKERS, default=None,
                    help="worker processes (default: one per core; never more than the scenes or the cores)")
+    p.add_argument("--backend", choices=("local", "ray"), default="local",
+                   help="where the workers run: local processes or a Ray cluster (tamp batch's backends)")
+    p.add_argument("--address", help="with --backend ray: the cluster to connect to (default: start a local one)")
     add_chain_fraction_argument(p, "each scene's objects beyond the chain")
     p.add_argument("--exact-time-limit", type=float_flag(0.0, 3600.0, lo_open=True), default=10.0,
                    help="seconds per scene for the exact solver")
@@ -223,9 +284,17 @@ def run_from_args(args: argparse.Namespace) -> int:
     for m in args.methods:
         if m not in METHOD_MODULES or m not in usable:
             raise TampInputError(f"--methods: unknown or unavailable method {m!r}; use some of {', '.join(usable)}")
+    if args.address and args.backend != "ray":
+        raise TampInputError("--address: only with --backend ray")
+    if args.backend == "ray":
+        from tamp.batch.ray_backend import ray_available
+
+        if not ray_available():
+            raise TampInputError("--backend ray: ray is not installed; pip install -e '.[ray]' or use --backend local")
     options = {"exact": {"time_limit_s": args.exact_time_limit}}
     results = run_bench(args.objects, args.max_height, args.scenes, args.methods, workers=args.workers,
-                        options=options, progress=not args.no_progress, chain_fraction=fraction)
+                        options=options, progress=not args.no_progress, chain_fraction=fraction,
+                        backend=args.backend, address=args.address)
     rows = summarise(results, args.methods)
     print(markdown_table(rows))
     if "exact" in args.methods:

@@ -56,3 +56,45 @@ def test_bench_defaults_to_every_method_side_by_side(tmp_path, capsys):
     rows = list(csv.DictReader(out.open()))
     assert [r["method"] for r in rows] == ["standard", "random", "heuristic", "aco", "relax", "amrl", "capam", "hrl", "exact"]
     capsys.readouterr()
+
+
+def _plans(results):
+    return [(r.n, r.height, r.index, r.method, r.n_groups, r.plan_time_s) for r in results]
+
+
+def test_bench_runs_through_the_batch_backends_with_identical_results():
+    """Two workers send chunks of scenes through tamp.batch.local (a process per chunk): the same
+    plans as one worker in-process, in the same order; a method that raises in a worker is an error
+    naming it, not a hang."""
+    import pytest
+
+    from tamp.bench import bench_chunks
+
+    jobs = [(9, 4, i) for i in range(10)]
+    chunks = bench_chunks(jobs, 2)
+    assert [j for c in chunks for j in c.jobs] == jobs and len(chunks) == 5 and len({c.id for c in chunks}) == 5
+    methods = ["standard", "heuristic", "relax", "exact"]
+    one = run_bench([9, 12], [4], 3, methods, workers=1, progress=False)
+    two = run_bench([9, 12], [4], 3, methods, workers=2, progress=False)
+    assert _plans(one) == _plans(two) and len(one) == 24
+    with pytest.raises(RuntimeError, match="a chunk of scenes failed: .*time_limit_s"):
+        run_bench([9], [4], 2, ["exact"], workers=2, progress=False, options={"exact": {"time_limit_s": -1}})
+
+
+def test_bench_on_a_local_ray_cluster_gives_the_same_plans():
+    import pytest
+
+    from tamp.batch.ray_backend import ray_available
+
+    if not ray_available():
+        pytest.skip("ray is not installed (pip install -e '.[ray]')")
+    methods = ["standard", "relax"]
+    local = run_bench([9], [4], 4, methods, workers=1, progress=False)
+    ray = run_bench([9], [4], 4, methods, workers=2, progress=False, backend="ray")
+    assert _plans(local) == _plans(ray)
+
+
+def test_bench_backend_errors_are_input_errors(capsys):
+    assert main(["bench", "--objects", "9", "--max-height", "4", "--scenes", "1", "--address", "1.2.3.4:6379",
+                 "--no-progress"]) == 2
+    assert "--address: only with --backend ray" in capsys.readouterr().err

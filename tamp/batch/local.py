@@ -3,6 +3,9 @@
 Each task gets a fresh ``spawn`` process (own PyBullet client, OMPL seeded once) that sends its
 record back over a pipe and exits. A process that runs past its task's deadline is killed and
 recorded ``timeout``; one that dies without a record is recorded ``error`` with its exit code.
+A task is anything with ``id``, ``deadline_s`` and ``payload()`` (:class:`tamp.batch.jobs.Job`);
+what runs it is a :class:`tamp.batch.jobs.JobKind` (``tamp run`` tasks by default, ``tamp bench``
+scene chunks too).
 """
 
 from __future__ import annotations
@@ -14,19 +17,17 @@ from multiprocessing import get_context
 from multiprocessing.connection import Connection, wait
 from typing import Any
 
-from tamp.batch.tasks import BatchTask, TaskResult, failed_result
+from tamp.batch.jobs import RUN_TASKS, Job, JobKind
 
 
-def _child(conn: Connection, payload: dict[str, Any]) -> None:
-    from tamp.batch.worker import run_task
-
-    conn.send(run_task(payload))
+def _child(conn: Connection, target, payload: dict[str, Any]) -> None:
+    conn.send(target(payload))
     conn.close()
 
 
 @dataclass
 class _Running:
-    task: BatchTask
+    task: Job
     process: Any
     conn: Connection
     start: float
@@ -36,7 +37,7 @@ class _Running:
         return limit is not None and now - self.start > limit
 
 
-def run_local(tasks: Sequence[BatchTask], workers: int) -> Iterator[TaskResult]:
+def run_local(tasks: Sequence[Job], workers: int, kind: JobKind = RUN_TASKS) -> Iterator[Any]:
     """Yield each task's result as it finishes (order depends on timing; contents do not)."""
     ctx = get_context("spawn")
     pending = list(reversed(tasks))
@@ -46,7 +47,7 @@ def run_local(tasks: Sequence[BatchTask], workers: int) -> Iterator[TaskResult]:
             while pending and len(running) < workers:
                 task = pending.pop()
                 parent, child = ctx.Pipe(duplex=False)
-                proc = ctx.Process(target=_child, args=(child, task.payload()), daemon=True)
+                proc = ctx.Process(target=_child, args=(child, kind.target, task.payload()), daemon=True)
                 proc.start()
                 child.close()
                 running[parent] = _Running(task, proc, parent, time.monotonic())
@@ -56,10 +57,10 @@ def run_local(tasks: Sequence[BatchTask], workers: int) -> Iterator[TaskResult]:
             for conn in wait(list(running), timeout=timeout):
                 r = running.pop(conn)
                 try:
-                    result = TaskResult.from_dict(conn.recv())
+                    result = kind.parse(conn.recv())
                 except Exception as exc:  # EOF: died without a result; or a truncated / unreadable message
                     r.process.join()
-                    result = failed_result(r.task, "error", f"worker process exited with code {r.process.exitcode} "
+                    result = kind.failed(r.task, "error", f"worker process exited with code {r.process.exitcode} "
                                            f"without a result ({type(exc).__name__})", time.monotonic() - r.start)
                 conn.close()
                 r.process.join()
@@ -71,7 +72,7 @@ def run_local(tasks: Sequence[BatchTask], workers: int) -> Iterator[TaskResult]:
                     r.process.kill()
                     r.process.join()
                     conn.close()
-                    yield failed_result(r.task, "timeout", f"ran past its timeout of {r.task.deadline_s:g} s and was "
+                    yield kind.failed(r.task, "timeout", f"ran past its timeout of {r.task.deadline_s:g} s and was "
                                         "killed", now - r.start)
     finally:  # interrupted (Ctrl-C, generator closed): leave no worker behind
         for r in running.values():

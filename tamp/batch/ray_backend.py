@@ -14,7 +14,7 @@ import time
 from collections.abc import Iterator, Sequence
 from typing import Any
 
-from tamp.batch.tasks import BatchTask, TaskResult, failed_result
+from tamp.batch.jobs import RUN_TASKS, Job, JobKind
 from tamp.errors import TampInputError
 
 
@@ -53,17 +53,15 @@ def cluster_cpus() -> int:
     return max(1, int(ray.cluster_resources().get("CPU", 1)))
 
 
-def run_ray(tasks: Sequence[BatchTask], workers: int, address: str | None = None) -> Iterator[TaskResult]:
+def run_ray(tasks: Sequence[Job], workers: int, address: str | None = None, kind: JobKind = RUN_TASKS) -> Iterator[Any]:
     """Yield each task's result as it finishes, computed on the Ray cluster."""
     import ray
 
-    from tamp.batch.worker import run_task
-
     started = _init(address, workers)
     workers = max(1, min(workers, cluster_cpus()))
-    running: dict[Any, tuple[BatchTask, float]] = {}
+    running: dict[Any, tuple[Job, float]] = {}
     try:
-        remote = ray.remote(num_cpus=1, max_calls=1, max_retries=0)(run_task)
+        remote = ray.remote(num_cpus=1, max_calls=1, max_retries=0)(kind.target)
         pending = list(reversed(tasks))
         while pending or running:
             while pending and len(running) < workers:
@@ -76,16 +74,16 @@ def run_ray(tasks: Sequence[BatchTask], workers: int, address: str | None = None
             for ref in ready:
                 task, start = running.pop(ref)
                 try:
-                    yield TaskResult.from_dict(ray.get(ref))
+                    yield kind.parse(ray.get(ref))
                 except ray.exceptions.RayError as exc:
-                    yield failed_result(task, "error", f"ray task failed: {type(exc).__name__}: "
+                    yield kind.failed(task, "error", f"ray task failed: {type(exc).__name__}: "
                                         f"{str(exc).splitlines()[0] if str(exc) else ''}", time.monotonic() - start)
             now = time.monotonic()
             for ref, (task, start) in list(running.items()):
                 if task.deadline_s is not None and now - start > task.deadline_s:
                     running.pop(ref)
                     ray.cancel(ref, force=True)
-                    yield failed_result(task, "timeout", f"ran past its timeout of {task.deadline_s:g} s and was "
+                    yield kind.failed(task, "timeout", f"ran past its timeout of {task.deadline_s:g} s and was "
                                         "cancelled", now - start)
     finally:  # interrupted: cancel what is still in flight
         for ref in running:
