@@ -260,7 +260,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--address", help="with --backend ray: the cluster to connect to (default: start a local one)")
     add_chain_fraction_argument(p, "each scene's objects beyond the chain")
     p.add_argument("--exact-time-limit", type=float_flag(0.0, 3600.0, lo_open=True), default=10.0,
-                   help="seconds per scene for the exact solver")
+                   help="CP-SAT deterministic time per scene for the exact solver (about seconds on an idle core)")
     p.add_argument("--csv", type=output_file, default="bench_results.csv", help="summary CSV (written atomically)")
     p.add_argument("--json", type=output_file, dest="json_out", help="also write per-scene results as JSON")
     p.add_argument("--no-progress", action="store_true")

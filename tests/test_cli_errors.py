@@ -160,8 +160,9 @@ def test_a_non_finite_result_is_refused_not_written(tmp_path):
 
 def test_bench_workers_are_capped_by_the_scenes(monkeypatch):
     """--workers 1000 for one scene runs it in this process: no pool of 1000 (or any) workers is started."""
+    import tamp.batch.local as local
     import tamp.bench as bench
 
-    monkeypatch.setattr(bench, "get_context", lambda *_: pytest.fail("a worker pool was started for one scene"))
+    monkeypatch.setattr(local, "run_local", lambda *_a, **_k: pytest.fail("worker processes were started for one scene"))
     results = bench.run_bench([9], [4], 1, ["standard"], workers=1000, progress=False)
     assert [r.method for r in results] == ["standard"]

@@ -56,7 +56,8 @@ def stack_intact_records(world, before: dict[str, np.ndarray], stage: str) -> li
     return out
 
 
-def bystander_records(world, before: dict[str, np.ndarray], handled, stage: str) -> list[CheckRecord]:
+def bystander_records(world, before: dict[str, np.ndarray], handled: set[str] | tuple[str, ...],
+                      stage: str) -> list[CheckRecord]:
     """One record per object not in ``handled`` (nor held) that moved more than :data:`BYSTANDER_TOL`
     since ``before`` (poses by object id): nudged (ok) or knocked (moved beyond :data:`KNOCKED_TOL`
     or tilted beyond :data:`KNOCKED_TILT`: not ok). A carried stack grazing a mug knocked it off the

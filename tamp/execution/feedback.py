@@ -109,9 +109,11 @@ class FeedbackLoop:
         """Execute a remedial action (put back, unstack) as its own record; its executed time."""
         start = self.steps.clock
         action = Action(kind, -1, tuple(objects), target, 0.0)
+        before = self.world.object_poses()
         checks = run()
         ok = all(c.ok for c in checks)
-        self._record(len(self.state.records), action, start, ok, checks)
+        index = len(self.state.records)
+        self._record(index, action, start, ok, [*checks, *self._bystanders(before, action, index)])
         if not ok:
             bad = next(c for c in checks if not c.ok)
             raise ExecutionError(f"{kind} {bad.kind} check", bad.object_id, "; ".join(bad.reasons) or "check failed")
@@ -121,8 +123,6 @@ class FeedbackLoop:
         self.state.replans.append(Replan(action_index, trigger, tuple(objects), reason, remedy, detail, float(cost)))
 
     def _give_up(self, oid: str, reason: str, index: int, kind: str) -> None:
-        if oid in self.knocked:
-            reason += f" (it was {self.knocked[oid]})"
         self.state.given_up.append(oid)
         self.deferred.discard(oid)
         self.state.failures.append(Failure(index, kind, oid, "given up", reason))
@@ -163,7 +163,7 @@ class FeedbackLoop:
                     upcoming = next((b.objects[0] for b in queue if b.kind in ("stack", "grasp_stack")), None)
                     checks = self.ex.go_back(upcoming)
             except SkillFailure as f:
-                self._record(index, action, start, False, replanned=True)
+                self._record(index, action, start, False, self._bystanders(before, action, index), replanned=True)
                 try:
                     queue = self._answer(f, action, queue, index)
                 except SkillFailure as g:  # a remedy's own skill found nothing
@@ -203,12 +203,13 @@ class FeedbackLoop:
         return self.state
 
     def _bystanders(self, before, action: Action, index: int) -> list[CheckRecord]:
-        """Records of the objects ``action`` moved without handling them; the knocked ones are remembered."""
+        """Records of the objects ``action`` moved without handling them; the first knock of each
+        object still to deliver is remembered (named if it cannot be picked later)."""
         what = f"action {index} ({action.kind} {action.objects[0] if action.objects else ''})".replace(" )", ")")
         records = bystander_records(self.world, before, {*action.objects, action.target}, what)
         for c in records:
-            if not c.ok:
-                self.knocked[c.object_id] = c.reasons[0]
+            if not c.ok and c.object_id not in self.state.given_up:
+                self.knocked.setdefault(c.object_id, c.reasons[0])
         return records
 
     def _stop(self, failure: Failure, queue: list[Action]) -> RunState:
@@ -357,7 +358,8 @@ class FeedbackLoop:
     def _give_up_or_defer(self, oid: str, f: SkillFailure, index: int, kind: str) -> tuple[str, str]:
         """An object no skill could pick: given up if it was already retried, else deferred behind the others."""
         if oid in self.retried:
-            self._give_up(oid, f"no base pose and grasp can pick it: {f.infeasible.message()}", index, kind)
+            knock = f" (it was {self.knocked[oid]})" if oid in self.knocked else ""
+            self._give_up(oid, f"no base pose and grasp can pick it: {f.infeasible.message()}{knock}", index, kind)
             return "give_up", f"{oid} given up"
         self.deferred.add(oid)
         return "defer", f"{oid} deferred (the others first)"

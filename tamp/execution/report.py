@@ -49,7 +49,8 @@ class StepRecord:
 
 @dataclass(frozen=True)
 class CheckRecord:
-    """A physics check: ``kind`` rest / stack_intact / in_slot, on ``object_id`` against ``target``."""
+    """A physics check: ``kind`` rest / stack_intact / in_slot, on ``object_id`` against ``target``;
+    or ``bystander`` (an object the action did not handle moved; ``target`` names the action)."""
 
     kind: str
     object_id: str
@@ -207,7 +208,8 @@ class ExecutionReport:
         return out
 
     def to_dict(self) -> dict[str, Any]:
-        checks = [c for a in self.actions for c in a.checks] + list(self.final_checks)
+        watched = [c for a in self.actions for c in a.checks if c.kind == "bystander"]
+        checks = [c for a in self.actions for c in a.checks if c.kind != "bystander"] + list(self.final_checks)
         return {
             "format": REPORT_FORMAT,
             "scene": self.scene, "method": self.method, "seed": self.seed, "success": self.success,
@@ -219,6 +221,7 @@ class ExecutionReport:
                 "actions_failed": sum(a.executed and not a.ok for a in self.actions),
                 "replans": len(self.replans), "replan_cost_s": float(sum(r.cost_s for r in self.replans)),
                 "checks": len(checks), "checks_failed": sum(not c.ok for c in checks),
+                "bystanders_moved": len(watched), "bystanders_knocked": sum(not c.ok for c in watched),
                 "timings": self.timing_counts(),
             },
             "actions": [a.to_dict() for a in self.actions],

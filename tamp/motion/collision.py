@@ -12,7 +12,8 @@ question, which must agree:
 A state collides when any checked pair is closer than ``clearance`` (m; 0 = touching is still
 free, any penetration is not; a small negative value tolerates numerical contact). With
 ``held_clearance`` a held body must also keep that gap to the ``gap_bodies`` (e.g. the tableware a
-carried stack passes over), except the pairs in ``gap_exempt`` (already that close at the start). Held objects
+carried stack passes over); a pair in ``gap_start`` (already closer at the start: distance by
+(held body, other body)) may not get closer than it started. Held objects
 follow their robot link with a fixed offset; contacts between held objects (a carried stack) and
 with the gripper links are allowed.
 """
@@ -30,6 +31,7 @@ from robots.kinematics import matrix_to_pose, pose_to_matrix
 
 BROADPHASE = "broadphase"
 PAIRWISE = "pairwise"
+GAP_SLACK = 1e-4  # m a pair that starts within the held clearance may close in by (numerical noise)
 Hit = tuple[int, int, int, int, float]  # (body a, link a, body b, link b, distance [m]) of a colliding pair
 Keep = Callable[[Hit], bool]
 
@@ -74,7 +76,7 @@ class CollisionChecker:
         before_check: Callable[[str], None] | None = None,
         held_clearance: float = 0.0,
         gap_bodies: Iterable[int] = (),
-        gap_exempt: Iterable[tuple[int, int]] = (),
+        gap_start: dict[tuple[int, int], float] | None = None,
     ) -> None:
         if method not in (BROADPHASE, PAIRWISE):
             raise ValueError(f"collision method {method!r}: use {BROADPHASE!r} or {PAIRWISE!r}")
@@ -95,14 +97,14 @@ class CollisionChecker:
         self.before_check = before_check  # e.g. the world switching its collision filter masks
         self.held_clearance = float(held_clearance)
         self.gap_bodies = tuple(sorted(frozenset(gap_bodies) & self._obstacle_set))
-        self.gap_exempt = frozenset(gap_exempt)
+        self.gap_start = dict(gap_start or {})
 
     def with_method(self, method: str) -> CollisionChecker:
         """The same checker answering with the other method (for the agreement benchmark)."""
         return CollisionChecker(self.client, self.robot, self.joints, self.obstacles, self.self_pairs,
                                 self.attachments, self.clearance, method,
                                 [tuple(p) for p in self.allowed], self.before_check,
-                                self.held_clearance, self.gap_bodies, self.gap_exempt)
+                                self.held_clearance, self.gap_bodies, self.gap_start)
 
     def current_state(self) -> np.ndarray:
         """The checked joints' positions now (to put the robot back after planning)."""
@@ -178,21 +180,31 @@ class CollisionChecker:
             return hits
         return hits + self._gap_hits(first, keep)
 
-    def held_gaps(self) -> list[Hit]:
-        """(held body, gap body) pairs closer than ``held_clearance`` in the current state, exemptions ignored."""
-        return self._gap_hits(False, None, exempt=False)
+    def held_gaps(self) -> dict[tuple[int, int], float]:
+        """The (held body, gap body) pairs closer than ``held_clearance`` now, with their distance."""
+        out: dict[tuple[int, int], float] = {}
+        for hit in self._gap_hits(False, None, limits=False):
+            pair = (hit[0], hit[2])
+            out[pair] = min(out.get(pair, np.inf), hit[4])
+        return out
 
-    def _gap_hits(self, first: bool, keep: Keep | None, exempt: bool = True) -> list[Hit]:
-        """Held bodies closer than ``held_clearance`` to a gap body (closest points per pair: ~2 us when far)."""
+    def _gap_hits(self, first: bool, keep: Keep | None, limits: bool = True) -> list[Hit]:
+        """Held bodies closer than ``held_clearance`` to a gap body (or, for a pair in ``gap_start``,
+        closer than at the start); an AABB test leaves out the far pairs (closest points cost ~4 us)."""
         cid, c = self.client, self.held_clearance
+        boxes = np.array([pb.getAABB(b, physicsClientId=cid) for b in self.gap_bodies]).reshape(-1, 2, 3)
         hits: list[Hit] = []
         for att in self.attachments:
-            for other in self.gap_bodies:
-                if frozenset((att.body, other)) in self.allowed or (exempt and (att.body, other) in self.gap_exempt):
+            lo, hi = pb.getAABB(att.body, physicsClientId=cid)
+            near = np.flatnonzero(np.all(boxes[:, 0] - c <= hi, axis=1) & np.all(boxes[:, 1] + c >= lo, axis=1))
+            for k in near:
+                other = self.gap_bodies[k]
+                if frozenset((att.body, other)) in self.allowed:
                     continue
+                limit = self.gap_start.get((att.body, other), c) - GAP_SLACK if limits else c
                 for p in pb.getClosestPoints(att.body, other, c, physicsClientId=cid):
                     hit = (p[1], p[3], p[2], p[4], p[8])
-                    if keep is None or keep(hit):
+                    if p[8] < limit and (keep is None or keep(hit)):
                         hits.append(hit)
                         if first:
                             return hits

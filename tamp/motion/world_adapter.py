@@ -69,8 +69,8 @@ def world_checker(
 
     ``allowed``: pairs of names whose contacts are ignored, each 'robot', an object id, 'table',
     'cabinet' or 'floor' (e.g. ('plate_0', 'table') while lifting plate_0 off the table).
-    ``held_clearance``: the gap (m) held objects must keep to every other object, except those
-    they are already that close to now (a carried stack must not graze what it passes over).
+    ``held_clearance``: the gap (m) held objects must keep to every other object; one already
+    closer now may not get closer (a carried stack must not graze what it passes over).
     """
     if group not in ("arm", "base"):
         raise ValueError(f"group {group!r}: use 'arm' or 'base'")
@@ -102,7 +102,7 @@ def world_checker(
                                held_clearance, others if held_now else ())
     if held_now and held_clearance > 0.0:
         use_world_masks(method)
-        checker.gap_exempt = frozenset((h[0], h[2]) for h in checker.held_gaps())
+        checker.gap_start = checker.held_gaps()
     return checker
 
 

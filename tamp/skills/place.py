@@ -78,7 +78,7 @@ def place(world, mp: MotionPlanner, target: np.ndarray, support: str, surface: s
                 # nearest yaw first: the others turn the wrist, timed so the riders stay (MotionPlanner._rider_timed)
                 ordered = [keep] if free_yaw else ordered
             candidates += [(base, y) for y in ([keep] if free_yaw and not riders else []) + ordered]
-        base_ok = mp.checker("base")
+        base_ok = mp.checker("base", held_clearance=CARRY_CLEARANCE)  # the goal of the carrying drive
         for base, yaw in candidates:
             world.set_robot(base=base0, arm=arm0, gripper=width0)
             if not base_ok(base):
@@ -101,7 +101,7 @@ def place(world, mp: MotionPlanner, target: np.ndarray, support: str, surface: s
             if q_place is None or np.abs(q_place - q_pre).max() > 1.0:
                 why["place: no collision-free IK near the pose above"] += 1
                 continue
-            if support in ("table", "cabinet") and _crowded(world, base, q_place, (oid, *riders)):
+            if support in ("table", "cabinet") and _crowded(world, base, q_place):
                 why[f"place: {NEIGHBOUR} {NEIGHBOUR_CLEARANCE * 1000:.0f} mm"] += 1
                 continue
             with world.saved():
@@ -160,25 +160,16 @@ def _plan(world, mp: MotionPlanner, oid: str, support: str, base, q_pre, tcp, op
     return steps
 
 
-def _crowded(world, base, q_place, held: tuple[str, ...]) -> bool:
+def _crowded(world, base, q_place) -> bool:
     """Would the held object (or a rider) stand within :data:`NEIGHBOUR_CLEARANCE` of another object
     at the place configuration? Grazing a neighbour on the way down drags it along in physics (a
     tray placed at 90 deg in its slot slid down a mug's side and pushed it 39 mm: generated scene
     n12 H4 seed 9102, where a touching-only check passed)."""
-    from tamp.motion.collision import PAIRWISE
     from tamp.motion.world_adapter import world_checker
 
     with world.saved():
         world.set_robot(base=base, arm=q_place)
-        bodies = {o: world.objects[o].body for o in world.objects}
-        mine = {bodies[o] for o in held}
-        others = {b for o, b in bodies.items() if o not in held}
-        checker = world_checker(world, "arm", clearance=NEIGHBOUR_CLEARANCE, method=PAIRWISE)  # closest points: a gap, not only contacts
-
-        def neighbour(hit) -> bool:
-            return (hit[0] in mine and hit[2] in others) or (hit[2] in mine and hit[0] in others)
-
-        return bool(checker.contacts(first=True, keep=neighbour))
+        return bool(world_checker(world, "arm", held_clearance=NEIGHBOUR_CLEARANCE).held_gaps())
 
 
 def _base_frame(base) -> np.ndarray:

@@ -41,5 +41,12 @@ def test_moved_bystanders_are_nudged_or_knocked_and_handled_objects_are_not_watc
         assert not records[ids[4]].ok and "tilted 28.6 deg during action 3 (stack x)" in records[ids[4]].reasons[0]
         assert all(c.kind == "bystander" and c.target == "action 3 (stack x)" for c in records.values())
         assert bystander_records(world, world.object_poses(), (), "later") == []
+        world.attach(ids[5], riders=[])  # a held object is not a bystander, however it moves
+        try:
+            before = world.object_poses()
+            _shift(world, ids[5], 0.05)
+            assert bystander_records(world, before, (), "carry") == []
+        finally:
+            world.detach()
     finally:
         world.reset()

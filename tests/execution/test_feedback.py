@@ -187,7 +187,8 @@ def test_an_object_knocked_away_by_an_action_that_does_not_handle_it_is_named(mo
         checks = real_grasp(self, action, xy)
         if not knocked:
             w = self.world
-            oid = max(o for o in w.objects if o not in action.objects)
+            oid = max((o for o in w.objects if o not in action.objects), default=None)
+            assert oid is not None, "the scene needs an object outside the first stack"
             pose = w.object_pose(oid).copy()
             lo = w.layout.table.center[0] - w.layout.table.size[0] / 2
             pose[:3, 3] = (lo - 3.0, 0.0, 0.05)  # on the floor, beyond where the base may drive

@@ -152,38 +152,51 @@ def test_held_objects_are_in_the_collision_model():
 
 @pytest.mark.parametrize("method", ["broadphase", "pairwise"])
 def test_held_objects_keep_their_clearance_to_other_objects(world, method):
-    """A held object may not pass within ``held_clearance`` of another object, except one it is
-    already that close to when the checker is made; without the clearance touching-only counts."""
+    """A held object may not pass within ``held_clearance`` of another object; one already that
+    close when the checker is made may not get closer (other pairs still keep the full gap); the
+    other method's copy keeps the rule; without the clearance touching-only counts."""
     import pybullet as pb
 
-    held, other = sorted(world.objects)[:2]
+    held, other, third = sorted(world.objects)[:3]
     home = world.config.home
     world.set_robot(arm=home)
     pose = world.robot.tcp_transform()
     pose[2, 3] -= 0.05
     world.set_object_pose(held, pose)
     world.attach(held, riders=[])
-    hb, ob = world.objects[held].body, world.objects[other].body
+    hb = world.objects[held].body
 
-    def put_other(gap: float) -> None:  # ``other`` straight below the held object, ``gap`` m apart
+    def put(oid: str, gap: float, dx: float = 0.0) -> None:  # ``oid`` below the held object, ``gap`` m apart
         p = world.object_pose(held)
+        p[0, 3] += dx
         p[2, 3] -= 0.5
-        world.set_object_pose(other, p)
-        now = min(c[8] for c in pb.getClosestPoints(hb, ob, 1.0, physicsClientId=world.client))
+        world.set_object_pose(oid, p)
+        now = min(c[8] for c in pb.getClosestPoints(hb, world.objects[oid].body, 1.0, physicsClientId=world.client))
         p[2, 3] += now - gap
-        world.set_object_pose(other, p)
+        world.set_object_pose(oid, p)
 
     try:
-        put_other(0.05)
-        far = world_checker(world, method=method, held_clearance=0.015)
-        assert far(home)
-        put_other(0.008)
-        assert not far(home)  # 8 mm below the carried object: too close
-        assert far.contacts()
-        assert world_checker(world, method=method)(home)  # touching-only: free
-        assert world_checker(world, method=method, held_clearance=0.015)(home)  # already that close: exempt
-        put_other(0.02)
-        assert far(home)
+        put(third, 0.5, dx=0.6)
+        put(other, 0.05)
+        assert world_checker(world, method=method, held_clearance=0.015)(home)
+        put(other, 0.008)
+        far = world_checker(world, method=method, held_clearance=0.0)
+        assert far(home)  # touching-only: free
+        put(third, 0.02, dx=0.12)
+        near = world_checker(world, method=method, held_clearance=0.015)  # made with ``other`` 8 mm away
+        assert set(near.gap_start) == {(hb, world.objects[other].body)}
+        assert near(home)  # as close as it started; ``third`` 20 mm away
+        assert near.with_method("pairwise" if method == "broadphase" else "broadphase").gap_start == near.gap_start
+        put(other, 0.012)
+        assert near(home)  # farther away
+        put(other, 0.004)
+        assert not near(home) and near.contacts()  # closer than it started
+        assert not near.with_method("pairwise" if method == "broadphase" else "broadphase")(home)
+        put(other, 0.008)
+        put(third, 0.008, dx=0.12)  # the other object 8 mm away: the full gap still holds for it
+        assert not near(home)
+        fresh = world_checker(world, method=method, held_clearance=0.015)  # both start that close
+        assert fresh(home) and len(fresh.gap_start) == 2
     finally:
         world.detach()
         world.reset()
