@@ -124,10 +124,9 @@ def run_bench(
     from tqdm import tqdm
 
     from tamp.batch.jobs import JobKind
-    from tamp.batch.runner import BACKENDS, cap_workers
+    from tamp.batch.runner import cap_workers, check_backend
 
-    if backend not in BACKENDS:
-        raise TampInputError(f"--backend {backend!r}: use one of {', '.join(BACKENDS)}")
+    check_backend(backend, address)
     workers = cap_workers(workers, len(jobs))  # never more processes than scenes or cores
     bar = tqdm(total=len(jobs), desc="scenes", unit="scene", file=sys.stderr, disable=not progress)
     if workers <= 1 and backend == "local":
@@ -255,7 +254,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--methods", nargs="+", default=list(DEFAULT_METHODS))
     p.add_argument("--workers", type=WORKERS, default=None,
                    help="worker processes (default: one per core; never more than the scenes or the cores)")
-    p.add_argument("--backend", choices=("local", "ray"), default="local",
+    from tamp.batch.runner import BACKENDS
+
+    p.add_argument("--backend", choices=BACKENDS, default="local",
                    help="where the workers run: local processes or a Ray cluster (tamp batch's backends)")
     p.add_argument("--address", help="with --backend ray: the cluster to connect to (default: start a local one)")
     add_chain_fraction_argument(p, "each scene's objects beyond the chain")
@@ -284,13 +285,9 @@ def run_from_args(args: argparse.Namespace) -> int:
     for m in args.methods:
         if m not in METHOD_MODULES or m not in usable:
             raise TampInputError(f"--methods: unknown or unavailable method {m!r}; use some of {', '.join(usable)}")
-    if args.address and args.backend != "ray":
-        raise TampInputError("--address: only with --backend ray")
-    if args.backend == "ray":
-        from tamp.batch.ray_backend import ray_available
+    from tamp.batch.runner import check_backend
 
-        if not ray_available():
-            raise TampInputError("--backend ray: ray is not installed; pip install -e '.[ray]' or use --backend local")
+    check_backend(args.backend, args.address)
     options = {"exact": {"time_limit_s": args.exact_time_limit}}
     results = run_bench(args.objects, args.max_height, args.scenes, args.methods, workers=args.workers,
                         options=options, progress=not args.no_progress, chain_fraction=fraction,

@@ -4,7 +4,7 @@ A :class:`JobKind` names the module-level function a worker process calls on the
 be picklable by reference, for ``spawn`` and for Ray), how the parent reads the returned dict, and
 the record of a job that crashed or ran past its deadline. ``tamp batch`` runs :data:`RUN_TASKS`
 (one ``tamp run`` per scene and method); ``tamp bench`` runs chunks of scenes through the same
-backends (tamp.bench.BENCH_CHUNKS).
+backends (tamp.bench.BenchChunk).
 """
 
 from __future__ import annotations

@@ -50,6 +50,19 @@ def cap_workers(requested: int | None, n_tasks: int) -> int:
     return max(1, min(requested or cores, n_tasks or 1, cores))
 
 
+def check_backend(backend: str, address: str | None) -> None:
+    """``--backend`` / ``--address`` as ``tamp batch`` and ``tamp bench`` take them; bad ones are input errors."""
+    if backend not in BACKENDS:
+        raise TampInputError(f"--backend {backend!r}: use one of {', '.join(BACKENDS)}")
+    if address and backend != "ray":
+        raise TampInputError("--address: only with --backend ray")
+    if backend == "ray":
+        from tamp.batch.ray_backend import ray_available
+
+        if not ray_available():
+            raise TampInputError("--backend ray: ray is not installed; pip install -e '.[ray]' (or use --backend local)")
+
+
 def check_manifest(out_dir: str | Path, settings: RunSettings, resume: bool) -> None:
     """Refuse to mix experiments: a folder with results needs --resume and the same settings."""
     path = Path(out_dir) / "batch.json"
@@ -73,8 +86,7 @@ def run_batch(tasks: Sequence[BatchTask], out_dir: str | Path, *, backend: str =
     """Run every task not finished in ``out_dir`` and write its record as soon as it finishes."""
     from tqdm import tqdm
 
-    if backend not in BACKENDS:
-        raise TampInputError(f"--backend {backend!r}: use one of {', '.join(BACKENDS)}")
+    check_backend(backend, address)
     settings = tasks[0].settings if tasks else RunSettings()
     check_manifest(out_dir, settings, resume)
     write_json_atomic(Path(out_dir) / "batch.json", {"format": MANIFEST_FORMAT, "settings": settings.to_dict(),

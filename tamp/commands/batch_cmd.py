@@ -87,7 +87,7 @@ def _load_scenes(inputs: list[str]) -> list[tuple[str, dict]]:
 
 
 def _check_run_args(args: argparse.Namespace) -> None:
-    from tamp.batch.ray_backend import ray_available
+    from tamp.batch.runner import check_backend
     from tamp.grouping import available_methods
     from tamp.motion.planning import PLANNERS
 
@@ -105,10 +105,7 @@ def _check_run_args(args: argparse.Namespace) -> None:
         raise TampInputError(f"--time-limit {args.time_limit}: must be > 0 seconds")
     if args.retry_failed and not args.resume:
         raise TampInputError("--retry-failed: only with --resume")
-    if args.address and args.backend != "ray":
-        raise TampInputError("--address: only with --backend ray")
-    if args.backend == "ray" and not ray_available():
-        raise TampInputError("--backend ray: ray is not installed; pip install -e '.[ray]' (or use --backend local)")
+    check_backend(args.backend, args.address)
 
 
 def _run(args: argparse.Namespace) -> int:

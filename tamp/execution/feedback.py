@@ -205,7 +205,7 @@ class FeedbackLoop:
     def _bystanders(self, before, action: Action, index: int) -> list[CheckRecord]:
         """Records of the objects ``action`` moved without handling them; the first knock of each
         object still to deliver is remembered (named if it cannot be picked later)."""
-        what = f"action {index} ({action.kind} {action.objects[0] if action.objects else ''})".replace(" )", ")")
+        what = f"action {index} ({' '.join([action.kind, *action.objects[:1]])})"
         records = bystander_records(self.world, before, {*action.objects, action.target}, what)
         for c in records:
             if not c.ok and c.object_id not in self.state.given_up:
