@@ -15,7 +15,7 @@ import pybullet as pb
 import pybullet_data
 
 from robots.config import DEFAULT_URDF_PATH, RobotConfig, load_robot_config
-from robots.kinematics import pose_to_matrix
+from robots.kinematics import arm_base_transform, pose_to_matrix, tcp_jacobian, tcp_transform
 
 ARM_JOINTS = tuple(f"panda_joint{i}" for i in range(1, 8))
 BASE_JOINTS = ("base_x", "base_y", "base_yaw")
@@ -58,6 +58,8 @@ class MobilePanda:
         self.arm_joints = tuple(self.joint_index[n] for n in ARM_JOINTS)
         self.base_joints = tuple(self.joint_index[n] for n in BASE_JOINTS)
         self.finger_joints = tuple(self.joint_index[n] for n in FINGER_JOINTS)
+        self.movable_joints = tuple(j for j in range(pb.getNumJoints(self.body, physicsClientId=client))
+                                    if pb.getJointInfo(self.body, j, physicsClientId=client)[2] != pb.JOINT_FIXED)
         self.tcp_link = self.link_index[TCP_LINK]
         self.hand_link = self.link_index[HAND_LINK]
         self.finger_links = tuple(self.link_index[n] for n in FINGER_LINKS)
@@ -116,6 +118,38 @@ class MobilePanda:
 
     def tcp_transform(self) -> np.ndarray:
         return self.link_transform(self.tcp_link)
+
+    def joint_torques(self, q: np.ndarray, dq: np.ndarray | None = None, ddq: np.ndarray | None = None,
+                      loads: tuple[tuple[float, np.ndarray], ...] = ()) -> np.ndarray:
+        """Arm joint torques (Nm) for the arm at ``q`` moving with ``dq``, ``ddq`` (zero: holding still
+        against gravity), base and fingers standing as they are, with ``loads`` = (mass kg, centre of
+        mass in the TCP frame) held rigidly in the hand as point masses: what the motors must give.
+        A held pot (1.8 kg with its riders) lifted at the table's far edge needed more than joint 2's
+        87 Nm; the arm lagged, overshot and threw the cup in it 34 mm (generated scene n12 H5 seed 9505)."""
+        q = np.asarray(q, dtype=float)
+        dq = np.zeros(7) if dq is None else np.asarray(dq, dtype=float)
+        ddq = np.zeros(7) if ddq is None else np.asarray(ddq, dtype=float)
+        state = {j: (float(x), 0.0, 0.0) for j, x in zip(self.movable_joints, self._positions(self.movable_joints),
+                                                           strict=True)}
+        state.update({j: (float(a), float(b), float(c)) for j, a, b, c in zip(self.arm_joints, q, dq, ddq, strict=True)})
+        pos, vel, acc = (list(col) for col in zip(*(state[j] for j in self.movable_joints), strict=True))
+        tau_all = pb.calculateInverseDynamics(self.body, pos, vel, acc, physicsClientId=self.client)
+        tau = np.array([tau_all[self.movable_joints.index(j)] for j in self.arm_joints])
+        if not loads:
+            return tau
+        gravity = np.array([0.0, 0.0, pb.getPhysicsEngineParameters(physicsClientId=self.client)["gravityAccelerationZ"]])
+        base = self.base_pose()
+        tcp, jac = tcp_jacobian(q, arm_base_transform(base))
+        h = 1e-3  # rad: the second directional derivative along dq gives the centripetal terms
+        tcp_fwd, tcp_back = tcp_transform(q + h * dq, base), tcp_transform(q - h * dq, base)
+        for mass, com in loads:
+            c = np.r_[np.asarray(com, dtype=float), 1.0]
+            p = tcp @ c
+            d = p[:3] - tcp[:3, 3]
+            j_point = jac[:3] - np.cross(d, jac[3:].T).T  # v_p = v_tcp + w x d
+            accel = j_point @ ddq + ((tcp_fwd @ c) - 2 * p + (tcp_back @ c))[:3] / h**2
+            tau += j_point.T @ (mass * (accel - gravity))
+        return tau
 
     # --- physics drive (position control, used while stepping) --------------------------------
     def hold(self) -> None:

@@ -267,6 +267,16 @@ class World:
         self._apply_masks()
         return self.grasp
 
+    def held_loads(self) -> tuple[tuple[float, np.ndarray], ...]:
+        """(mass kg, centre of mass in the TCP frame) of the held object and each rider, for the
+        arm's inverse dynamics (:meth:`robots.model.MobilePanda.joint_torques`); () when nothing is held."""
+        if self.grasp is None:
+            return ()
+        g = self.grasp
+        rels = {g.object_id: g.tcp_to_object, **g.riders}
+        return tuple((float(self.objects[o].spec.mass), (rel @ np.r_[self.objects[o].com, 1.0])[:3])
+                     for o, rel in rels.items())
+
     def _gripper_contacts(self, body: int, enabled: bool) -> None:
         """While the constraint holds an object, its contacts with the hand and fingers are off:
         they would only fight the constraint (and cost solver time)."""

@@ -69,17 +69,17 @@ def support_tolerance(lower: str, upper: str) -> float:
 
 def check_rest(
     world: World, object_id: str, support: str, *, placed: np.ndarray | None = None,
-    expected_xy: tuple[float, float] | None = None,
+    expected_xy: tuple[float, float] | None = None, centre_tol: float | None = None,
 ) -> RestCheck:
     """Does ``object_id`` rest on ``support`` (an object id, 'table' or 'cabinet')?
 
     Checks contact with the support, the frame height against the support's top (rest height for
     an object support), the centre over the support (or over ``expected_xy`` on a surface), tilt,
     and, when ``placed`` (the pose it was released at) is given, the displacement since.
+    ``centre_tol``: the centre bound on a surface instead of CENTRE_TOL (the final in-slot check's).
     """
     pose = world.object_pose(object_id)
     reasons = []
-    centre_tol = CENTRE_TOL
     if support in world.objects:
         below = world.object_pose(support)
         expected_z = below[2, 3] + world.rest_height(world.category(support), world.category(object_id))
@@ -89,6 +89,7 @@ def check_rest(
     else:
         expected_z = world.support_surface(support)
         centre = np.asarray(expected_xy if expected_xy is not None else pose[:2, 3], dtype=float)
+        centre_tol = CENTRE_TOL if centre_tol is None else centre_tol
         body = world.table if support == "table" else world.cabinet
     touching = _touching(world, world.objects[object_id].body, body)
     height_error = float(pose[2, 3] - expected_z)

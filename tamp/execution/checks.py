@@ -12,7 +12,11 @@ import numpy as np
 from tamp.execution.report import CheckRecord
 
 SLIP_TOL = 0.005  # m: the least slip that breaks a carried stack (what physics jitter stays under)
-SLOT_TOL = 0.02  # m: a stack's bottom this close to its slot centre is "in its slot"
+SLOT_TOL = 0.02  # m: a stack's bottom this close to its slot centre is "in its slot": under half the
+# 50 mm gap the layout keeps between slot footprints (scenes.layout_sim.GAP), so an object nudged
+# that far by a later place still stands clear of its neighbours' slots. Right after its own place the
+# rest check holds it to CENTRE_TOL (10 mm: the placement's precision); at the end of the run the
+# in-slot bound applies (a tray placed beside a mug in its slot pushed it 16.7 mm: scene n15 H4 seed 9509)
 BYSTANDER_TOL = 0.005  # m: an object the action does not handle moving more than this is recorded
 KNOCKED_TOL, KNOCKED_TILT = 0.02, 0.26  # m, rad (15 deg): a bystander moved or tilted beyond this was knocked
 # A rider is intact while its contact area still lies on the object below it: it may slide up to
@@ -22,11 +26,11 @@ KNOCKED_TOL, KNOCKED_TILT = 0.02, 0.26  # m, rad (15 deg): a bystander moved or 
 
 
 def rest_record(world, object_id: str, support: str, placed: np.ndarray | None = None,
-                expected_xy=None) -> CheckRecord:
+                expected_xy=None, centre_tol: float | None = None) -> CheckRecord:
     """Does ``object_id`` rest on ``support``? (contact, height, centre, tilt, displacement)."""
     from scenes.world_physics import check_rest
 
-    r = check_rest(world, object_id, support, placed=placed, expected_xy=expected_xy)
+    r = check_rest(world, object_id, support, placed=placed, expected_xy=expected_xy, centre_tol=centre_tol)
     return CheckRecord("rest", object_id, support, r.ok, r.displacement, r.reasons)
 
 
@@ -98,7 +102,7 @@ def final_records(world, groups, slot_xy=None) -> list[CheckRecord]:
             reasons = () if off <= tol else (f"{off * 1000:.0f} mm from the centre of slot_{group[0]}",)
             out.append(CheckRecord("in_slot", oid, f"slot_{group[0]}", off <= tol, off, reasons))
             if k == 0:
-                out.append(rest_record(world, oid, "cabinet", expected_xy=tuple(slot)))
+                out.append(rest_record(world, oid, "cabinet", expected_xy=tuple(slot), centre_tol=SLOT_TOL))
             else:
                 out.append(rest_record(world, oid, group[k - 1]))
     return out

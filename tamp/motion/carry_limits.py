@@ -204,11 +204,36 @@ def held_object_demand(traj: TimedTrajectory, poses_at: PosesAt, stride: int = A
     return float(demand.max()), static
 
 
+TORQUE_SAFETY = 0.8  # share of the datasheet joint torques a carrying arm motion may ask (the rest
+# is the position controller's: the modelled hold matches PyBullet's motors within 0.1 Nm)
+TorquesAt = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]  # (q, dq, ddq) -> arm joint torques, Nm
+
+
+class TorqueLimitError(RiderSlipError):
+    """The arm cannot hold the stack at some configuration of the path, at any speed."""
+
+
+def torque_demand(traj: TimedTrajectory, torques_at: TorquesAt, torque_limits: np.ndarray,
+                  stride: int = ARM_STRIDE) -> tuple[float, float, int]:
+    """(peak, static, joint) over a trajectory: the largest |torque| / limit moving along it and
+    holding still at its samples (gravity alone, which no timing slows), and the joint of the static peak."""
+    idx = np.unique(np.r_[np.arange(0, traj.samples, stride), traj.samples - 1])
+    lim = np.asarray(torque_limits, dtype=float)
+    zero = np.zeros(traj.q.shape[1])
+    moving = np.array([np.abs(torques_at(traj.q[k], traj.dq[k], traj.ddq[k])) / lim for k in idx])
+    still = np.array([np.abs(torques_at(traj.q[k], zero, zero)) / lim for k in idx])
+    return float(moving.max()), float(still.max()), int(np.unravel_index(still.argmax(), still.shape)[1])
+
+
 def arm_carry_timing(path: np.ndarray, limits: JointLimits, carry: CarryLimit, poses_at: PosesAt,
-                     dt: float = DT) -> tuple[TimedTrajectory, JointLimits]:
+                     dt: float = DT, torques_at: TorquesAt | None = None,
+                     torque_limits: np.ndarray | None = None) -> tuple[TimedTrajectory, JointLimits]:
     """Stop-at-waypoint arm timing slowed in time until the riders' friction demand
-    (:func:`held_object_demand`) is within ``carry``, and the slowed limits; raises RiderSlipError
-    when the held stack tilts so far along the path that no timing keeps them (the path itself must change)."""
+    (:func:`held_object_demand`) is within ``carry`` and, with ``torques_at`` (the arm's inverse
+    dynamics with the stack in the hand), every joint torque within :data:`TORQUE_SAFETY` of
+    ``torque_limits``; and the slowed limits. Raises RiderSlipError when the held stack tilts so far
+    along the path that no timing keeps the riders, TorqueLimitError when the arm cannot even hold it
+    still somewhere on the path (the path itself must change)."""
     scale = 1.0
     for _ in range(2 * RESCALE_ROUNDS + 1):
         used = limits if scale == 1.0 else limits.scaled(scale)
@@ -217,10 +242,23 @@ def arm_carry_timing(path: np.ndarray, limits: JointLimits, carry: CarryLimit, p
         if static > MAX_CARRY_TILT * carry.max_acceleration:
             raise RiderSlipError(f"the held object tilts {np.degrees(np.arcsin(min(1.0, static / G))):.1f} deg "
                                  f"on the way: its riders would slide")
-        if peak <= carry.max_acceleration:
-            note = (f"carry: riders' demand {peak:.2f} m/s^2 (limit {carry.max_acceleration:.2f}), "
-                    f"speed scale {scale:.3f}")
+        t_peak, t_static = 0.0, 0.0
+        if torques_at is not None:
+            t_peak, t_static, joint = torque_demand(traj, torques_at, torque_limits)
+            if t_static > TORQUE_SAFETY:
+                raise TorqueLimitError(f"holding the stack needs {t_static:.0%} of joint {joint + 1}'s torque "
+                                       f"(at most {TORQUE_SAFETY:.0%})")
+        if peak <= carry.max_acceleration and t_peak <= TORQUE_SAFETY:
+            note = (f"carry: riders' demand {peak:.2f} m/s^2 (limit {carry.max_acceleration:.2f})"
+                    + (f", torque {t_peak:.0%} of the limit" if torques_at is not None else "")
+                    + f", speed scale {scale:.3f}")
             return TimedTrajectory(traj.q, traj.dq, traj.ddq, traj.dt, traj.timing,
                                    "; ".join(x for x in (traj.note, note) if x), traj.waypoints, traj.requested), used
-        scale *= min(0.95, float(np.sqrt(max(1e-3, carry.max_acceleration - static) / max(1e-9, peak - static))))
-    raise RiderSlipError(f"no arm timing keeps the riders within {carry.max_acceleration:.2f} m/s^2")
+        factor = 0.95
+        if peak > carry.max_acceleration:
+            factor = min(factor, float(np.sqrt(max(1e-3, carry.max_acceleration - static) / max(1e-9, peak - static))))
+        if t_peak > TORQUE_SAFETY:  # the dynamic part scales with the square of the speed
+            factor = min(factor, float(np.sqrt(max(1e-3, TORQUE_SAFETY - t_static) / max(1e-9, t_peak - t_static))))
+        scale *= factor
+    raise RiderSlipError(f"no arm timing keeps the riders within {carry.max_acceleration:.2f} m/s^2"
+                         + (f" and the torques within {TORQUE_SAFETY:.0%}" if torques_at is not None else ""))

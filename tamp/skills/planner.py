@@ -98,8 +98,14 @@ class MotionPlanner:
             tcp = tcp_transform(q, base)
             return [tcp @ rel for rel in offsets]
 
+        loads = self.world.held_loads()
+
+        def torques_at(q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
+            return self.world.robot.joint_torques(q, dq, ddq, loads)
+
         try:
-            traj, used = arm_carry_timing(m.path.waypoints, self.limits, carry, poses_at)
+            traj, used = arm_carry_timing(m.path.waypoints, self.limits, carry, poses_at,
+                                          torques_at=torques_at, torque_limits=self.world.config.torque)
         except RiderSlipError as exc:
             raise RiderSlip(f"{m.kind}: {exc}") from exc
         return replace(m, trajectory=traj, limits=None if used is self.limits else used)
