@@ -60,6 +60,7 @@ class MobilePanda:
         self.finger_joints = tuple(self.joint_index[n] for n in FINGER_JOINTS)
         self.movable_joints = tuple(j for j in range(pb.getNumJoints(self.body, physicsClientId=client))
                                     if pb.getJointInfo(self.body, j, physicsClientId=client)[2] != pb.JOINT_FIXED)
+        self._arm_columns = np.array([self.movable_joints.index(j) for j in self.arm_joints])  # in inverse dynamics
         self.tcp_link = self.link_index[TCP_LINK]
         self.hand_link = self.link_index[HAND_LINK]
         self.finger_links = tuple(self.link_index[n] for n in FINGER_LINKS)
@@ -123,18 +124,20 @@ class MobilePanda:
                       loads: tuple[tuple[float, np.ndarray], ...] = ()) -> np.ndarray:
         """Arm joint torques (Nm) for the arm at ``q`` moving with ``dq``, ``ddq`` (zero: holding still
         against gravity), base and fingers standing as they are, with ``loads`` = (mass kg, centre of
-        mass in the TCP frame) held rigidly in the hand as point masses: what the motors must give.
+        mass in the TCP frame) held rigidly in the hand as point masses (their own rotational inertia
+        left out: ~0.2 Nm for a pot at joint 7's acceleration limit): what the motors must give. The
+        base is where the robot stands now (set it first to ask about another standing pose).
         A held pot (1.8 kg with its riders) lifted at the table's far edge needed more than joint 2's
         87 Nm; the arm lagged, overshot and threw the cup in it 34 mm (generated scene n12 H5 seed 9505)."""
         q = np.asarray(q, dtype=float)
         dq = np.zeros(7) if dq is None else np.asarray(dq, dtype=float)
         ddq = np.zeros(7) if ddq is None else np.asarray(ddq, dtype=float)
-        state = {j: (float(x), 0.0, 0.0) for j, x in zip(self.movable_joints, self._positions(self.movable_joints),
-                                                           strict=True)}
-        state.update({j: (float(a), float(b), float(c)) for j, a, b, c in zip(self.arm_joints, q, dq, ddq, strict=True)})
-        pos, vel, acc = (list(col) for col in zip(*(state[j] for j in self.movable_joints), strict=True))
-        tau_all = pb.calculateInverseDynamics(self.body, pos, vel, acc, physicsClientId=self.client)
-        tau = np.array([tau_all[self.movable_joints.index(j)] for j in self.arm_joints])
+        pos = self._positions(self.movable_joints)
+        vel, acc = np.zeros(len(pos)), np.zeros(len(pos))
+        arm = self._arm_columns
+        pos[arm], vel[arm], acc[arm] = q, dq, ddq
+        tau = np.array(pb.calculateInverseDynamics(self.body, pos.tolist(), vel.tolist(), acc.tolist(),
+                                                   physicsClientId=self.client))[arm]
         if not loads:
             return tau
         gravity = np.array([0.0, 0.0, pb.getPhysicsEngineParameters(physicsClientId=self.client)["gravityAccelerationZ"]])

@@ -80,6 +80,8 @@ def check_rest(
     """
     pose = world.object_pose(object_id)
     reasons = []
+    if support in world.objects and centre_tol is not None:
+        raise ValueError(f"centre_tol is for a surface support, not {support!r} (its bound is support_tolerance)")
     if support in world.objects:
         below = world.object_pose(support)
         expected_z = below[2, 3] + world.rest_height(world.category(support), world.category(object_id))

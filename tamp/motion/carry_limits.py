@@ -205,24 +205,57 @@ def held_object_demand(traj: TimedTrajectory, poses_at: PosesAt, stride: int = A
 
 
 TORQUE_SAFETY = 0.8  # share of the datasheet joint torques a carrying arm motion may ask (the rest
-# is the position controller's: the modelled hold matches PyBullet's motors within 0.1 Nm)
+# is the position controller's corrections); the hold alone may ask as much, the motion is then slowed to it
 TorquesAt = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]  # (q, dq, ddq) -> arm joint torques, Nm
 
 
-class TorqueLimitError(RiderSlipError):
+class TorqueLimitError(RuntimeError):
     """The arm cannot hold the stack at some configuration of the path, at any speed."""
 
 
+@dataclass(frozen=True)
+class TorqueDemand:
+    """Joint torques along a trajectory as signed shares of the limits, (samples, joints): moving
+    along it and holding still at the same samples (gravity alone, which no timing slows)."""
+
+    moving: np.ndarray
+    static: np.ndarray
+
+    @property
+    def peak(self) -> float:
+        return float(np.abs(self.moving).max())
+
+    @property
+    def hold(self) -> float:
+        return float(np.abs(self.static).max())
+
+    @property
+    def hold_joint(self) -> int:
+        """The joint (1-7) whose hold is the largest share of its limit."""
+        return int(np.unravel_index(np.abs(self.static).argmax(), self.static.shape)[1]) + 1
+
+    def speed_squared(self, bound: float) -> float:
+        """The factor on the accelerations (speed scale squared) that brings every element within
+        ``bound``: the dynamic part (moving - static: accelerations and velocity products) scales
+        with the square of a uniform slow-down, element by element."""
+        over = np.abs(self.moving) > bound
+        if not over.any():
+            return 1.0
+        m, g = self.moving[over], self.static[over]
+        return float(np.clip(((bound * np.sign(m) - g) / (m - g)).min(), 1e-3, 1.0))
+
+
 def torque_demand(traj: TimedTrajectory, torques_at: TorquesAt, torque_limits: np.ndarray,
-                  stride: int = ARM_STRIDE) -> tuple[float, float, int]:
-    """(peak, static, joint) over a trajectory: the largest |torque| / limit moving along it and
-    holding still at its samples (gravity alone, which no timing slows), and the joint of the static peak."""
-    idx = np.unique(np.r_[np.arange(0, traj.samples, stride), traj.samples - 1])
+                  stride: int = ARM_STRIDE) -> TorqueDemand:
+    """The :class:`TorqueDemand` of a trajectory, every ``stride`` samples and at its end."""
     lim = np.asarray(torque_limits, dtype=float)
+    if lim.shape != (traj.q.shape[1],) or not np.all(lim > 0):
+        raise ValueError(f"torque limits {torque_limits}: need one positive value per joint")
+    idx = np.unique(np.r_[np.arange(0, traj.samples, stride), traj.samples - 1])
     zero = np.zeros(traj.q.shape[1])
-    moving = np.array([np.abs(torques_at(traj.q[k], traj.dq[k], traj.ddq[k])) / lim for k in idx])
-    still = np.array([np.abs(torques_at(traj.q[k], zero, zero)) / lim for k in idx])
-    return float(moving.max()), float(still.max()), int(np.unravel_index(still.argmax(), still.shape)[1])
+    moving = np.array([torques_at(traj.q[k], traj.dq[k], traj.ddq[k]) / lim for k in idx])
+    static = np.array([torques_at(traj.q[k], zero, zero) / lim for k in idx])
+    return TorqueDemand(moving, static)
 
 
 def arm_carry_timing(path: np.ndarray, limits: JointLimits, carry: CarryLimit, poses_at: PosesAt,
@@ -234,6 +267,8 @@ def arm_carry_timing(path: np.ndarray, limits: JointLimits, carry: CarryLimit, p
     ``torque_limits``; and the slowed limits. Raises RiderSlipError when the held stack tilts so far
     along the path that no timing keeps the riders, TorqueLimitError when the arm cannot even hold it
     still somewhere on the path (the path itself must change)."""
+    if (torques_at is None) != (torque_limits is None):
+        raise ValueError("torques_at and torque_limits go together")
     scale = 1.0
     for _ in range(2 * RESCALE_ROUNDS + 1):
         used = limits if scale == 1.0 else limits.scaled(scale)
@@ -242,23 +277,21 @@ def arm_carry_timing(path: np.ndarray, limits: JointLimits, carry: CarryLimit, p
         if static > MAX_CARRY_TILT * carry.max_acceleration:
             raise RiderSlipError(f"the held object tilts {np.degrees(np.arcsin(min(1.0, static / G))):.1f} deg "
                                  f"on the way: its riders would slide")
-        t_peak, t_static = 0.0, 0.0
-        if torques_at is not None:
-            t_peak, t_static, joint = torque_demand(traj, torques_at, torque_limits)
-            if t_static > TORQUE_SAFETY:
-                raise TorqueLimitError(f"holding the stack needs {t_static:.0%} of joint {joint + 1}'s torque "
-                                       f"(at most {TORQUE_SAFETY:.0%})")
-        if peak <= carry.max_acceleration and t_peak <= TORQUE_SAFETY:
+        torque = None if torques_at is None else torque_demand(traj, torques_at, torque_limits)
+        if torque is not None and torque.hold > TORQUE_SAFETY:
+            raise TorqueLimitError(f"holding the stack needs {torque.hold:.0%} of joint {torque.hold_joint}'s "
+                                   f"torque (at most {TORQUE_SAFETY:.0%})")
+        if peak <= carry.max_acceleration and (torque is None or torque.peak <= TORQUE_SAFETY):
             note = (f"carry: riders' demand {peak:.2f} m/s^2 (limit {carry.max_acceleration:.2f})"
-                    + (f", torque {t_peak:.0%} of the limit" if torques_at is not None else "")
+                    + (f", torque {torque.peak:.0%} of the limit" if torque is not None else "")
                     + f", speed scale {scale:.3f}")
             return TimedTrajectory(traj.q, traj.dq, traj.ddq, traj.dt, traj.timing,
                                    "; ".join(x for x in (traj.note, note) if x), traj.waypoints, traj.requested), used
         factor = 0.95
         if peak > carry.max_acceleration:
             factor = min(factor, float(np.sqrt(max(1e-3, carry.max_acceleration - static) / max(1e-9, peak - static))))
-        if t_peak > TORQUE_SAFETY:  # the dynamic part scales with the square of the speed
-            factor = min(factor, float(np.sqrt(max(1e-3, TORQUE_SAFETY - t_static) / max(1e-9, t_peak - t_static))))
+        if torque is not None:
+            factor = min(factor, 0.995 * float(np.sqrt(torque.speed_squared(TORQUE_SAFETY))))
         scale *= factor
     raise RiderSlipError(f"no arm timing keeps the riders within {carry.max_acceleration:.2f} m/s^2"
                          + (f" and the torques within {TORQUE_SAFETY:.0%}" if torques_at is not None else ""))

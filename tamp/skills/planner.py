@@ -28,6 +28,12 @@ class RiderSlip(PlanningFailure):
     reason = "riders would slide"
 
 
+class ArmOverload(PlanningFailure):
+    """The arm cannot hold the held stack somewhere on a motion's path (joint torque limits)."""
+
+    reason = "arm torque limit"
+
+
 class MotionPlanner:
     """Plans, times and applies (kinematically) arm, Cartesian and base motions on ``world``."""
 
@@ -78,14 +84,21 @@ class MotionPlanner:
 
     def _rider_timed(self, m, mode: str):
         """``m`` re-timed (stop at waypoints, slowed) so friction-held riders stay on the held
-        object (tamp.motion.carry_limits.arm_carry_timing); unchanged without riders. Raises RiderSlip.
+        object and every joint torque stays within its limit with the stack in the hand
+        (tamp.motion.carry_limits.arm_carry_timing); unchanged without riders, or with
+        ``friction_limited`` off (both bounds then). Raises RiderSlip or ArmOverload.
 
         Full-speed arm motions flung riders off: a plate's transfer above its slot slid its bowl
         30 mm onto the fingers (generated scene n12 H4 seed 8305)."""
         from dataclasses import replace
 
         from robots.kinematics import tcp_transform
-        from tamp.motion.carry_limits import RiderSlipError, arm_carry_timing, carry_limit_of
+        from tamp.motion.carry_limits import (
+            RiderSlipError,
+            TorqueLimitError,
+            arm_carry_timing,
+            carry_limit_of,
+        )
 
         carry = carry_limit_of(self.world) if mode == PHYSICS and self.friction_limited else None
         if carry is None:
@@ -106,6 +119,8 @@ class MotionPlanner:
         try:
             traj, used = arm_carry_timing(m.path.waypoints, self.limits, carry, poses_at,
                                           torques_at=torques_at, torque_limits=self.world.config.torque)
+        except TorqueLimitError as exc:
+            raise ArmOverload(f"{m.kind}: {exc}") from exc
         except RiderSlipError as exc:
             raise RiderSlip(f"{m.kind}: {exc}") from exc
         return replace(m, trajectory=traj, limits=None if used is self.limits else used)
