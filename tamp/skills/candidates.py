@@ -47,12 +47,21 @@ def side_of(world, base: np.ndarray) -> tuple[int, int]:
     return end, int(np.sign(base[1] - t.center[1])) if end == 0 else 0
 
 
+TOO_CLOSE = 0.4  # m from the arm's mount: a point this near is hard to reach straight down (the arm folds)
+STEP_BACKS = (0.15, 0.30)  # m: standing poses stepped back from the furniture for such a point
+
+
 def base_candidates(world, xy, surface: str, current: np.ndarray) -> list[np.ndarray]:
-    """The current base, then the standing poses near ``xy`` (current side of the table first)."""
+    """The current base, then the standing poses near ``xy`` (current side of the table first), then
+    those of them within :data:`TOO_CLOSE` of ``xy`` stepped back from the furniture (a lid 8 cm from
+    the table's edge stood 23 cm from the mount at the edge and no grasp reached it: generated scene
+    n15 H5 seed 9712)."""
     near = world.base_poses_near(xy, surface)
     side = side_of(world, current)
     near.sort(key=lambda b: 0 if side_of(world, b) == side else 1)  # stable: nearest first within a side
-    return unique([current, *near])
+    back = [b + d * np.array([-np.cos(b[2]), -np.sin(b[2]), 0.0]) for d in STEP_BACKS for b in near
+            if shoulder_distance(b, xy) < TOO_CLOSE]
+    return unique([current, *near, *back])
 
 
 AROUND_THE_TABLE = 2.0  # m added to a drive's estimate when it changes the side of the table (corners to go round)

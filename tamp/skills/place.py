@@ -34,7 +34,9 @@ RIDER_TRANSFER = 0.6  # m: with riders on board, the farthest the hand may move 
 CARRY = "carry"
 NEIGHBOUR_CLEARANCE = 0.008  # m a placed object keeps from other objects on the table or in the cabinet
 CARRY_CLEARANCE = 0.015  # m a carried object keeps from the objects it passes (a 3-high stack lifted 10 cm
-# swept a 10 cm mug off the table end with a touching-only check: generated scene n15 H4 seed 9427)
+# swept a 10 cm mug off the table end with a touching-only check: generated scene n15 H4 seed 9427),
+# on the carrying drives and, with riders on board, the transfer above the place (a tray's transfer
+# in physics pushed the mug in the next slot 22 mm: n15 H4 seed 9509)
 NEIGHBOUR = "a neighbour within"  # the reason a place candidate too close to another object is counted under
 
 
@@ -91,7 +93,7 @@ def place(world, mp: MotionPlanner, target: np.ndarray, support: str, surface: s
                 if shift > RIDER_TRANSFER:
                     why["riders: the arm would move too far"] += 1
                     continue
-            carry = mp.checker()
+            carry = mp.checker(held_clearance=CARRY_CLEARANCE if riders else 0.0)
             q_pre = mp.ik(lifted(tcp, LIFT), [arm0], carry, attempts=3)
             if q_pre is None:
                 why["above the place: no collision-free IK"] += 1
@@ -139,10 +141,16 @@ def _plan(world, mp: MotionPlanner, oid: str, support: str, base, q_pre, tcp, op
             m = mp.drive(base, mp.checker("base", held_clearance=CARRY_CLEARANCE),
                          f"carry {oid} {_to(support)} (arm tucked)", mode, CARRY)
             steps += [m] if m is not None else []
+        # in physics the loaded arm strays from the planned path by millimetres (more at a tray's
+        # corners): keep the drives' clearance on the transfer and the placing's on the way down
+        physics = mode == PHYSICS
         stage = "transfer"
-        steps.append(mp.arm_to(q_pre, mp.checker(), "transfer", f"above the place of {oid}", mode))
+        steps.append(mp.arm_to(q_pre, mp.checker(held_clearance=CARRY_CLEARANCE if physics else 0.0), "transfer",
+                               f"above the place of {oid}", mode))
         stage = "lower"
-        steps.append(mp.arm_line(tcp, mp.checker(allowed=[(oid, support)]), "place", f"lower {oid} onto {support}", mode))
+        steps.append(mp.arm_line(tcp, mp.checker(allowed=[(oid, support)],
+                                                 held_clearance=NEIGHBOUR_CLEARANCE if physics else 0.0),
+                                 "place", f"lower {oid} onto {support}", mode))
         world.detach()
         steps.append(Detach(oid))
         width = release_width(world, oid, open_width)

@@ -1,5 +1,6 @@
 """Skills plan a whole command before anything moves; an infeasible one leaves the world exactly as it was."""
 
+import copy
 from dataclasses import replace
 
 import numpy as np
@@ -186,3 +187,31 @@ def test_a_pick_from_where_the_arm_was_left_goes_by_way_of_home_when_the_direct_
     assert cmd, cmd.message()
     labels = [s.label for s in cmd.steps if hasattr(s, "motion")]
     assert labels[0].startswith("tuck before the pre-grasp of cup_0") and labels[1].startswith("pre-grasp cup_0")
+
+
+def test_an_object_at_the_table_edge_is_picked_from_a_pose_stepped_back():
+    """A lid 76 mm from the table's back edge stands 23 cm from the arm's mount at that edge, too
+    close to reach down to; the pick stands back from the edge instead (n15 H5 seed 9712)."""
+    from robots.kinematics import shoulder_distance
+    from scenes.layout_sim import scene_from_categories
+    from tamp.skills.candidates import STEP_BACKS, TOO_CLOSE
+
+    scene = scene_from_categories(["lid", "cup"], 0, "edge")
+    layout = copy.deepcopy(scene.layout)
+    layout["table"]["size"][0] = 3.0  # the table's ends out of reach
+    depth = layout["table"]["size"][1]
+    where = {"lid_0": (0.0, depth / 2 - 0.076), "cup_0": (-0.4, -0.1)}
+    yaw = {"lid_0": 1.631, "cup_0": 0.0}  # the knob grasps at this yaw turn the wrist where it cannot fold
+    scene = replace(scene, layout=layout,
+                    objects=tuple(replace(o, position=where[o.id], yaw=yaw[o.id]) for o in scene.objects))
+    with World(scene) as world:
+        world.step(200)
+        mp = MotionPlanner(world)
+        xy = world.object_pose("lid_0")[:2, 3]
+        at_edge = [b for b in world.base_poses_near(xy, "table") if shoulder_distance(b, xy) < TOO_CLOSE]
+        assert at_edge and not pick(world, mp, "lid_0", bases=at_edge)  # the edge poses alone cannot
+        cmd = pick(world, mp, "lid_0")
+        assert isinstance(cmd, Command)
+        stepped = min(abs(np.hypot(*(cmd.base[:2] - b[:2])) - d) for b in at_edge for d in STEP_BACKS)
+        assert stepped < 1e-9  # one of the edge poses, stepped back from the table
+        assert shoulder_distance(cmd.base, xy) > max(shoulder_distance(b, xy) for b in at_edge)
