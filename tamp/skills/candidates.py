@@ -51,17 +51,21 @@ TOO_CLOSE = 0.4  # m from the arm's mount: a point this near is hard to reach st
 STEP_BACKS = (0.15, 0.30)  # m: standing poses stepped back from the furniture for such a point
 
 
-def base_candidates(world, xy, surface: str, current: np.ndarray) -> list[np.ndarray]:
+def stepped_back(poses, xy) -> list[np.ndarray]:
+    """The standing ``poses`` within :data:`TOO_CLOSE` of ``xy``, stepped back from the furniture by
+    each of :data:`STEP_BACKS` (a lid 8 cm from the table's edge stood 23 cm from the mount at the
+    edge and no grasp reached it: generated scene n15 H5 seed 9712)."""
+    return [b + d * np.array([-np.cos(b[2]), -np.sin(b[2]), 0.0]) for d in STEP_BACKS for b in poses
+            if shoulder_distance(b, xy) < TOO_CLOSE]
+
+
+def base_candidates(world, xy, surface: str, current: np.ndarray, step_back: bool = True) -> list[np.ndarray]:
     """The current base, then the standing poses near ``xy`` (current side of the table first), then
-    those of them within :data:`TOO_CLOSE` of ``xy`` stepped back from the furniture (a lid 8 cm from
-    the table's edge stood 23 cm from the mount at the edge and no grasp reached it: generated scene
-    n15 H5 seed 9712)."""
+    (``step_back``) those too close to ``xy`` stepped back (:func:`stepped_back`)."""
     near = world.base_poses_near(xy, surface)
     side = side_of(world, current)
     near.sort(key=lambda b: 0 if side_of(world, b) == side else 1)  # stable: nearest first within a side
-    back = [b + d * np.array([-np.cos(b[2]), -np.sin(b[2]), 0.0]) for d in STEP_BACKS for b in near
-            if shoulder_distance(b, xy) < TOO_CLOSE]
-    return unique([current, *near, *back])
+    return unique([current, *near, *(stepped_back(near, xy) if step_back else [])])
 
 
 AROUND_THE_TABLE = 2.0  # m added to a drive's estimate when it changes the side of the table (corners to go round)
@@ -84,13 +88,14 @@ def shared_bases(world, xy, then_xy, current: np.ndarray) -> list[np.ndarray]:
     xy, then_xy = np.asarray(xy, float), np.asarray(then_xy, float)
     carry = float(np.linalg.norm(then_xy - xy))
     middle = world.base_poses_near((xy + then_xy) / 2, "table")
-    candidates = unique([*base_candidates(world, xy, "table", current), *middle])
+    candidates = unique([*base_candidates(world, xy, "table", current, step_back=False), *middle])
 
     def cost(b: np.ndarray) -> float:
         both = shoulder_distance(b, xy) <= REACH and shoulder_distance(b, then_xy) <= REACH
         return drive_estimate(world, current, b) + (0.0 if both else carry)
 
-    return sorted(candidates, key=cost)  # stable: ties keep base_candidates' order
+    # stable: ties keep base_candidates' order; the stepped-back poses last, as for a pick alone
+    return unique([*sorted(candidates, key=cost), *stepped_back(world.base_poses_near(xy, "table"), xy)])
 
 
 def on_a_limit(world, q: np.ndarray, margin: float = LIMIT_MARGIN) -> bool:

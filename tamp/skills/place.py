@@ -35,8 +35,11 @@ CARRY = "carry"
 NEIGHBOUR_CLEARANCE = 0.008  # m a placed object keeps from other objects on the table or in the cabinet
 CARRY_CLEARANCE = 0.015  # m a carried object keeps from the objects it passes (a 3-high stack lifted 10 cm
 # swept a 10 cm mug off the table end with a touching-only check: generated scene n15 H4 seed 9427),
-# on the carrying drives and, with riders on board, the transfer above the place (a tray's transfer
-# in physics pushed the mug in the next slot 22 mm: n15 H4 seed 9509)
+# on the carrying drives and, with riders on board, at and on the way to the pose above a cabinet place
+# (8 mm above a place on the table) (a tray's transfer in physics pushed the mug in the next slot 22 mm:
+# n15 H4 seed 9509)
+LOWER_CLEARANCE = NEIGHBOUR_CLEARANCE - 0.002  # m on the way down with riders: the place pose keeps
+# NEIGHBOUR_CLEARANCE, and a Cartesian line may stray 2 mm from the straight one between its waypoints
 NEIGHBOUR = "a neighbour within"  # the reason a place candidate too close to another object is counted under
 
 
@@ -81,6 +84,7 @@ def place(world, mp: MotionPlanner, target: np.ndarray, support: str, surface: s
                 ordered = [keep] if free_yaw else ordered
             candidates += [(base, y) for y in ([keep] if free_yaw and not riders else []) + ordered]
         base_ok = mp.checker("base", held_clearance=CARRY_CLEARANCE)  # the goal of the carrying drive
+        above_gap = CARRY_CLEARANCE if surface == "cabinet" else NEIGHBOUR_CLEARANCE  # riders: see _plan
         for base, yaw in candidates:
             world.set_robot(base=base0, arm=arm0, gripper=width0)
             if not base_ok(base):
@@ -93,10 +97,14 @@ def place(world, mp: MotionPlanner, target: np.ndarray, support: str, surface: s
                 if shift > RIDER_TRANSFER:
                     why["riders: the arm would move too far"] += 1
                     continue
-            carry = mp.checker(held_clearance=CARRY_CLEARANCE if riders else 0.0)
+            world.set_robot(base=base)
+            carry = mp.checker()
             q_pre = mp.ik(lifted(tcp, LIFT), [arm0], carry, attempts=3)
             if q_pre is None:
                 why["above the place: no collision-free IK"] += 1
+                continue
+            if riders and _crowded(world, base, q_pre, above_gap):
+                why[f"above the place: {NEIGHBOUR} {above_gap * 1000:.0f} mm"] += 1
                 continue
             near = mp.checker(allowed=[(oid, support)])
             q_place = mp.ik(tcp, [q_pre], near, attempts=1)
@@ -109,7 +117,7 @@ def place(world, mp: MotionPlanner, target: np.ndarray, support: str, surface: s
             with world.saved():
                 world.set_robot(base=base0, arm=arm0, gripper=width0)
                 steps = _plan(world, mp, oid, support, base, q_pre, tcp, open_width, mode, why,
-                              home=surface == "cabinet")
+                              home=surface == "cabinet", above_gap=above_gap)
             if steps is not None:
                 return Command("place", (oid, *riders), tuple(steps), base=np.asarray(base, float),
                                place_pose=obj, support=support, expected_xy=expected_xy)
@@ -118,10 +126,12 @@ def place(world, mp: MotionPlanner, target: np.ndarray, support: str, surface: s
 
 
 def _plan(world, mp: MotionPlanner, oid: str, support: str, base, q_pre, tcp, open_width: float, mode: str,
-          why: Counter, home: bool) -> list | None:
+          why: Counter, home: bool, above_gap: float) -> list | None:
     """The place's steps from the current state, or None (the reason counted in ``why``). ``home``:
     end with the arm tucked (a place in the cabinet, before the drive back); a place on the table
-    leaves the arm where it retreated to, and the next skill tucks only if it drives."""
+    leaves the arm where it retreated to, and the next skill tucks only if it drives. With riders
+    (physics) the transfer keeps ``above_gap`` from other objects and the lowering line
+    :data:`LOWER_CLEARANCE`."""
     stage = "drive"
     arm0 = world.robot.arm_q()
     try:
@@ -145,11 +155,11 @@ def _plan(world, mp: MotionPlanner, oid: str, support: str, base, q_pre, tcp, op
         # corners): keep the drives' clearance on the transfer and the placing's on the way down
         physics = mode == PHYSICS
         stage = "transfer"
-        steps.append(mp.arm_to(q_pre, mp.checker(held_clearance=CARRY_CLEARANCE if physics else 0.0), "transfer",
+        steps.append(mp.arm_to(q_pre, mp.checker(held_clearance=above_gap if physics else 0.0), "transfer",
                                f"above the place of {oid}", mode))
         stage = "lower"
         steps.append(mp.arm_line(tcp, mp.checker(allowed=[(oid, support)],
-                                                 held_clearance=NEIGHBOUR_CLEARANCE if physics else 0.0),
+                                                 held_clearance=LOWER_CLEARANCE if physics else 0.0),
                                  "place", f"lower {oid} onto {support}", mode))
         world.detach()
         steps.append(Detach(oid))
@@ -168,16 +178,16 @@ def _plan(world, mp: MotionPlanner, oid: str, support: str, base, q_pre, tcp, op
     return steps
 
 
-def _crowded(world, base, q_place) -> bool:
-    """Would the held object (or a rider) stand within :data:`NEIGHBOUR_CLEARANCE` of another object
-    at the place configuration? Grazing a neighbour on the way down drags it along in physics (a
+def _crowded(world, base, q_place, clearance: float = NEIGHBOUR_CLEARANCE) -> bool:
+    """Would the held object (or a rider) stand within ``clearance`` of another object at arm
+    configuration ``q_place`` (the place's, or the pose above it)? Grazing a neighbour on the way down drags it along in physics (a
     tray placed at 90 deg in its slot slid down a mug's side and pushed it 39 mm: generated scene
     n12 H4 seed 9102, where a touching-only check passed)."""
     from tamp.motion.world_adapter import world_checker
 
     with world.saved():
         world.set_robot(base=base, arm=q_place)
-        return bool(world_checker(world, "arm", held_clearance=NEIGHBOUR_CLEARANCE).held_gaps())
+        return bool(world_checker(world, "arm", held_clearance=clearance).held_gaps())
 
 
 def _base_frame(base) -> np.ndarray:

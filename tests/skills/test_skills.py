@@ -194,7 +194,7 @@ def test_an_object_at_the_table_edge_is_picked_from_a_pose_stepped_back():
     close to reach down to; the pick stands back from the edge instead (n15 H5 seed 9712)."""
     from robots.kinematics import shoulder_distance
     from scenes.layout_sim import scene_from_categories
-    from tamp.skills.candidates import STEP_BACKS, TOO_CLOSE
+    from tamp.skills.candidates import STEP_BACKS, TOO_CLOSE, same_base
 
     scene = scene_from_categories(["lid", "cup"], 0, "edge")
     layout = copy.deepcopy(scene.layout)
@@ -212,6 +212,53 @@ def test_an_object_at_the_table_edge_is_picked_from_a_pose_stepped_back():
         assert at_edge and not pick(world, mp, "lid_0", bases=at_edge)  # the edge poses alone cannot
         cmd = pick(world, mp, "lid_0")
         assert isinstance(cmd, Command)
-        stepped = min(abs(np.hypot(*(cmd.base[:2] - b[:2])) - d) for b in at_edge for d in STEP_BACKS)
-        assert stepped < 1e-9  # one of the edge poses, stepped back from the table
+        back = [b - d * np.array([np.cos(b[2]), np.sin(b[2]), 0.0]) for b in at_edge for d in STEP_BACKS]
+        assert any(same_base(cmd.base, b) for b in back)  # one of the edge poses, stepped back from the table
         assert shoulder_distance(cmd.base, xy) > max(shoulder_distance(b, xy) for b in at_edge)
+
+
+def test_a_stack_is_not_placed_where_the_pose_above_passes_a_tall_neighbour_within_the_carry_clearance():
+    """A tray with a cup on it, to be placed in the cabinet beside a pot (14 cm tall): 10 mm from
+    the tray at the pose 10 cm above the place is refused as a neighbour (so the slot shifts are
+    tried), 30 mm is not; a tray's transfer in physics had pushed the mug beside its slot 22 mm."""
+    from scenes.layout_sim import scene_from_categories
+    from tamp.grasps import place_on_surface
+    from tamp.skills.candidates import LIFT, lifted
+    from tamp.skills.place import CARRY_CLEARANCE, NEIGHBOUR
+
+    scene = scene_from_categories(["tray", "cup", "pot"], 0, "beside")
+    with World(scene) as world:
+        world.step(200)
+        tray = world.object_pose("tray_0")
+        world.set_object_pose("cup_0", tray @ np.array([[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, world.rest_height("tray", "cup")],
+                                                        [0, 0, 0, 1]]))
+        world.step(300)
+        mp = MotionPlanner(world)
+        cmd = pick(world, mp, "tray_0", riders=("cup_0",))
+        assert isinstance(cmd, Command)
+        last_arm = [s for s in cmd.steps if isinstance(s, Motion) and s.group == "arm"][-1]
+        world.set_robot(base=cmd.base, arm=last_arm.motion.trajectory.q[-1], gripper=cmd.grasp.contact_width)
+        world.attach("tray_0", riders=["cup_0"])
+        cab = world.layout.cabinet
+        target = place_on_surface(cab.center[0] - 0.2, cab.center[1], cab.height)
+        results = {}
+        for gap in (0.010, 0.030):
+            with world.saved():
+                # the held stack at the pose above the place, then the pot moved to ``gap`` from the tray there
+                above = lifted(target, LIFT) @ np.linalg.inv(world.grasp.tcp_to_object)
+                pot = place_on_surface(target[0, 3] + 0.45, target[1, 3], cab.height)
+                world.set_object_pose("pot_0", pot)
+                world.set_robot(base=world.base_poses_near(target[:2, 3], "cabinet")[0])
+                q = mp.ik(above, [world.robot.arm_q()], None)
+                assert q is not None
+                world.set_robot(arm=q)
+                d = min(p[8] for p in pb.getClosestPoints(world.objects["tray_0"].body, world.objects["pot_0"].body, 1.0,
+                                                          physicsClientId=world.client))
+                pot[0, 3] -= d - gap
+                world.set_object_pose("pot_0", pot)
+                results[gap] = place(world, mp, target, "cabinet", "cabinet", open_width=cmd.grasp.width,
+                                     yaws=[0.0], max_bases=1)
+        refused = results[0.010]
+        assert not refused and any(r.startswith(f"above the place: {NEIGHBOUR} {CARRY_CLEARANCE * 1000:.0f} mm")
+                                   for r, _ in refused.counts), refused
+        assert isinstance(results[0.030], Command)
