@@ -133,7 +133,14 @@ def test_shared_bases_put_a_pose_that_reaches_pick_and_place_first(far_world):
     import numpy as np
 
     from robots.kinematics import shoulder_distance
-    from tamp.skills.candidates import REACH, drive_estimate, shared_bases, side_of
+    from tamp.skills.candidates import (
+        REACH,
+        drive_estimate,
+        same_base,
+        shared_bases,
+        side_of,
+        stepped_back,
+    )
 
     w = far_world
     t = w.layout.table
@@ -147,8 +154,10 @@ def test_shared_bases_put_a_pose_that_reaches_pick_and_place_first(far_world):
     far = np.array([t.center[0] + 1.8, edge])
     bases = shared_bases(w, a, far, current)
     assert not any(shoulder_distance(p, a) <= REACH and shoulder_distance(p, far) <= REACH for p in bases)
-    cost = [drive_estimate(w, current, p) for p in bases]  # none serves both: the nearest drive first
-    assert cost == sorted(cost)
+    back = stepped_back(w.base_poses_near(a, "table"), a)  # last, after the sorted ones
+    assert back and all(same_base(p, q) for p, q in zip(bases[len(bases) - len(back):], back, strict=True))
+    cost = [drive_estimate(w, current, p) for p in bases[:len(bases) - len(back)]]  # none serves both:
+    assert cost == sorted(cost)  # the nearest drive first
 
 
 def test_a_pick_whose_next_command_is_never_feasible_says_why(far_world):
