@@ -61,11 +61,15 @@ def stepped_back(poses, xy) -> list[np.ndarray]:
 
 def base_candidates(world, xy, surface: str, current: np.ndarray, step_back: bool = True) -> list[np.ndarray]:
     """The current base, then the standing poses near ``xy`` (current side of the table first), then
-    (``step_back``) those too close to ``xy`` stepped back (:func:`stepped_back`)."""
+    (``step_back``, at the table) those too close to ``xy`` stepped back (:func:`stepped_back`). Not
+    at the cabinet: a place there already steps back from its matched base, and a slot place that
+    found a base only farther back turned a re-grasp remedy into a chain of slot swaps that left
+    the last object no slot (generated scenes n12 H4 seed 9744 and n15 H4 seed 9709, standard)."""
     near = world.base_poses_near(xy, surface)
     side = side_of(world, current)
     near.sort(key=lambda b: 0 if side_of(world, b) == side else 1)  # stable: nearest first within a side
-    return unique([current, *near, *(stepped_back(near, xy) if step_back else [])])
+    back = stepped_back(near, xy) if step_back and surface == "table" else []
+    return unique([current, *near, *back])
 
 
 AROUND_THE_TABLE = 2.0  # m added to a drive's estimate when it changes the side of the table (corners to go round)
