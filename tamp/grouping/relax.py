@@ -16,10 +16,10 @@
 Lagrangian bound of tamp.grouping.bounds, which costs ~40 more assignments), ``gap`` (the plan's
 certified distance from the optimum: (T - bound) / T), ``optimal`` (gap within 1e-6), and how
 the plan was found: the repairs before its decode, the chains that were still overweight, the
-cuts the decode made, the assignments solved in all and the search's moves.
+cuts the decode made, the assignments charged to the budget and really solved, and the search's moves.
 
 Options: repair_rounds (200), forbid (``cuts``), dives (4), max_assignments (40: the search's
-budget: ~60 ms of one core at 200 objects), search (0: off; else the most
+budget: ~55 ms of one core at 200 objects; children kept aside are charged when kept and solved only if a later dive needs them), search (0: off; else the most
 improvement passes), bound (``assignment`` or ``lagrangian``). Deterministic (no randomness).
 """
 
@@ -134,14 +134,20 @@ def repaired_plan(
     A dive repairs with ``forbid`` until no chain is overweight (or ``rounds`` repairs); at each
     repair the other forbid rule's child is kept aside, and with ``dives`` > 1 the next dive starts
     from the kept child whose assignment is cheapest (a limited-discrepancy search). The search
-    stops once ``max_assignments`` assignments have been solved (the first dive always ends).
+    stops once ``max_assignments`` assignments have been charged (the first dive always ends).
+
+    A child kept aside is charged to the budget when it is kept but solved only when a next dive
+    needs the cheapest one: when the first dive uses up the budget (long repair chains, the slow
+    cases at 100-200 objects) its children are never solved. The plan is the same as solving
+    each child at once; ``assignments`` counts the charged ones, ``solved`` those really solved.
     """
     gain, forbidden, succ, bound = initial_relaxation(problem, fit_pairs=True)
     other = "first" if forbid == "cuts" else "cuts"
     best: tuple[float, list[list[int]], int, int, int] | None = None
     aside: list[tuple[float, int, np.ndarray, np.ndarray, int]] = []
+    pending: list[tuple[int, np.ndarray, int]] = []  # children charged but not yet solved: (order, forbidden, depth)
     start: tuple[np.ndarray, np.ndarray, int] | None = (forbidden, succ, 0)
-    pushed, solved = 0, 1
+    pushed, charged, solved = 0, 1, 1
     for dive in range(dives):
         if start is None:
             break
@@ -153,26 +159,32 @@ def repaired_plan(
                 best = (t, groups, overweight, len(cut_arcs), depth)
             if not overweight or depth >= rounds:
                 break
-            if dive + 1 < dives and solved < max_assignments:
+            if dive + 1 < dives and charged < max_assignments:
                 alt = forbidden.copy()
                 for a, b in first_overweight_arcs(problem, succ) if other == "first" else cut_arcs:
                     alt[a, b] = True
-                alt_succ = assign(problem, gain, alt)
-                solved += 1
-                value = float(gain[np.flatnonzero(alt_succ >= 0), alt_succ[alt_succ >= 0]].sum())
                 pushed += 1
-                heapq.heappush(aside, (-value, pushed, alt, alt_succ, depth + 1))
+                charged += 1
+                pending.append((pushed, alt, depth + 1))
             for a, b in cut_arcs if forbid == "cuts" else first_overweight_arcs(problem, succ):
                 forbidden[a, b] = True
             succ = assign(problem, gain, forbidden)
+            charged += 1
             solved += 1
             depth += 1
         start = None
-        if aside and solved < max_assignments:
+        if (aside or pending) and charged < max_assignments:
+            for order, alt, alt_depth in pending:
+                alt_succ = assign(problem, gain, alt)
+                solved += 1
+                value = float(gain[np.flatnonzero(alt_succ >= 0), alt_succ[alt_succ >= 0]].sum())
+                heapq.heappush(aside, (-value, order, alt, alt_succ, alt_depth))
+            pending = []
             _, _, forbidden, succ, depth = heapq.heappop(aside)
             start = (forbidden, succ, depth)
     assert best is not None
-    return best[1], {"overweight_chains": best[2], "cuts": best[3], "repairs": best[4], "assignments": solved}, bound
+    stats = {"overweight_chains": best[2], "cuts": best[3], "repairs": best[4], "assignments": charged, "solved": solved}
+    return best[1], stats, bound
 
 
 def solve(problem: GroupingProblem, rng: np.random.Generator, options: Mapping[str, Any]) -> MethodResult:

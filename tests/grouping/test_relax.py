@@ -100,6 +100,20 @@ def test_more_dives_and_search_never_plan_worse_and_stay_deterministic():
         assert capped.info["assignments"] <= max(3, one.info["assignments"]) + 1
 
 
+def test_children_kept_aside_are_solved_only_when_a_later_dive_needs_them():
+    # n=100 H=8 seeds 2, 3, 4, 7: the first dive repairs so long that it uses up a budget of 12
+    for seed in (2, 3, 4, 7):
+        p = problem_of(100, 8, seed)
+        one = solve_problem(p, "relax", options={"dives": 1})
+        four = solve_problem(p, "relax", options={"dives": 4, "max_assignments": 12})
+        assert four.info["assignments"] >= 12
+        assert four.info["solved"] == one.info["assignments"] < four.info["assignments"]
+        assert four.groups == one.groups
+    p = problem_of(50, 8, 0)  # a short first dive: the next dive needs the children, so they are solved
+    four = solve_problem(p, "relax", options={"dives": 4, "max_assignments": 12})
+    assert solve_problem(p, "relax", options={"dives": 1}).info["assignments"] < four.info["solved"] <= four.info["assignments"]
+
+
 def test_repairs_by_cuts_beat_the_first_overweight_rule_on_average():
     problems = [problem_of(50, 8, seed) for seed in range(10)]
     cuts = np.mean([solve_problem(p, "relax", options={"dives": 1}).plan_time_s for p in problems])
