@@ -9,23 +9,31 @@ allowed); every plate-in-plate and bowl-in-bowl edge stays. A stack must also st
 carried: a rectangular object in a round well whose diagonal is wider than the well's floor rests
 on the sloping wall by its corners and slides off (a box on a pot slid 27.9 mm in a carry within
 the friction limit, generated scene n9 H5 seed 8302), so those edges go too (:func:`sits_flat`:
-no box on a plate or a pot, no sponge on a saucer). ``tamp run`` applies both; the paper's
-abstract benchmarks (Tables I-III) use the rule base as is.
+no box on a plate or a pot, no sponge on a saucer). And the whole hand must fit into the well
+where the palm rule lets it go below the rim (:func:`hand_fits_well`: the Franka Hand's
+collision vertices at some grasp, holding and released, inside the supporter's sloping wall):
+this drops a lid, a small bowl or a sponge into the 7 cm deep bowl, which the skills never
+built at any base pose, grasp or yaw (the coverage sweep's only failing edges), while every edge
+they do build keeps at least 3.8 mm (a plate in a large plate). ``tamp run`` applies all three;
+the paper's abstract benchmarks (Tables I-III) use the rule base as is.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from robots.hand_hull import HandHull
 from robots.kinematics import FINGER_Z, TCP_Z
 from scenes.objects import RestHeights
+from scenes.objects_geometry import WALL_LIFT, body_spec
 from tamp.catalogue import CATALOGUE
-from tamp.grasps import CHORD_DEPTH, FINGERTIP_BELOW_TCP
+from tamp.grasps import CHORD_DEPTH, FINGERTIP_BELOW_TCP, grasps_for
 from tamp.relations.model import Relations
 from tamp.scene import Scene
 
 FINGER_REACH = TCP_Z + FINGERTIP_BELOW_TCP - FINGER_Z  # fingertips below the palm (finger joints) [m]
 PALM_MARGIN = 0.005  # m the palm keeps above a supporter's rim
+WELL_MARGIN = 0.002  # m the hand keeps from a well's inner wall (the closest edge the skills build keeps 3.8 mm)
 
 
 def hand_can_place(lower: str, upper: str, rest: RestHeights) -> bool:
@@ -35,6 +43,41 @@ def hand_can_place(lower: str, upper: str, rest: RestHeights) -> bool:
         return True
     palm = rest(lower, upper) + up.height - CHORD_DEPTH + FINGER_REACH
     return bool(palm - PALM_MARGIN >= low.height)
+
+
+def well_clearance(lower: str, upper: str, rest: RestHeights, hull: HandHull) -> float:
+    """The most room [m] any grasp of ``upper``, resting in a recessed ``lower``, leaves between
+    the hand and the well's inner wall (negative: every grasp puts the hand into the wall).
+
+    Every collision vertex of the hand below the rim, with the fingers closed on the object (the
+    place) and opened to the release width, must lie inside the conical wall's inner face at its
+    height; vertices above the rim are free. ``inf`` when some grasp keeps the whole hand above.
+    """
+    f = body_spec(lower).features
+    well, height = f["floor_radius"], f["height"]
+    dr, dz = f["radius"] - well, height - WALL_LIFT
+    wall = f["wall"] * np.hypot(dr, dz) / dz  # the wall's horizontal thickness
+    lift = np.array([0.0, 0.0, rest(lower, upper)])  # the upper object's frame in the lower's
+    best = -np.inf
+    for grasp in grasps_for(upper):
+        room = np.inf
+        for width in (grasp.contact_width, grasp.width):
+            hand = hull.points(width) + np.array([0.0, 0.0, -TCP_Z])  # in the TCP frame
+            pts = hand @ grasp.tcp_in_object[:3, :3].T + grasp.tcp_in_object[:3, 3] + lift
+            low = pts[:, 2] < height
+            if low.any():
+                inner = well + dr * np.clip((pts[low, 2] - WALL_LIFT) / dz, 0.0, 1.0) - wall
+                room = min(room, float((inner - np.hypot(pts[low, 0], pts[low, 1])).min()))
+        best = max(best, room)
+    return float(best)
+
+
+def hand_fits_well(lower: str, upper: str, rest: RestHeights, hull: HandHull) -> bool:
+    """True unless every grasp of ``upper`` put into a recessed ``lower`` brings the hand within
+    ``WELL_MARGIN`` of the well's wall (or through it)."""
+    if CATALOGUE[lower].top_surface != "recessed" or CATALOGUE[lower].shape == "box":
+        return True
+    return well_clearance(lower, upper, rest, hull) >= WELL_MARGIN
 
 
 def sits_flat(lower: str, upper: str) -> bool:
@@ -54,17 +97,23 @@ def restrict_to_hand(scene: Scene, relations: Relations) -> tuple[Relations, lis
     s = relations.support_array().astype(np.int64)
     removed: list[tuple[str, str]] = []
     rest = RestHeights()
+    hull = HandHull.load()
+    buildable: dict[tuple[str, str], bool] = {}
     try:
         for i, j in zip(*np.nonzero(s), strict=True):
-            lo, up = scene.objects[i], scene.objects[j]
-            if lo.category in CATALOGUE and up.category in CATALOGUE and not (
-                    hand_can_place(lo.category, up.category, rest) and sits_flat(lo.category, up.category)):
+            lo, up = scene.objects[i].category, scene.objects[j].category
+            if lo not in CATALOGUE or up not in CATALOGUE:
+                continue
+            if (lo, up) not in buildable:
+                buildable[lo, up] = (hand_can_place(lo, up, rest) and sits_flat(lo, up)
+                                     and hand_fits_well(lo, up, rest, hull))
+            if not buildable[lo, up]:
                 s[i, j] = 0
-                removed.append((lo.id, up.id))
+                removed.append((scene.objects[i].id, scene.objects[j].id))
     finally:
         rest.close()
     if not removed:
         return relations, removed
-    note = (f"hand reach: removed {len(removed)} support edge(s) the hand cannot build (too deep in a container) "
-            "or that would rest on a well's sloping wall")
+    note = (f"hand reach: removed {len(removed)} support edge(s) the hand cannot build (too deep in a container, "
+            "or no room for the hand in a well) or that would rest on a well's sloping wall")
     return Relations.from_arrays(s, list(relations.semantic), relations.oracle, [*relations.notes, note]), removed

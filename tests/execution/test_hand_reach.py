@@ -3,8 +3,10 @@
 import numpy as np
 import pytest
 
+from robots.kinematics import FINGERTIP_Z
 from scenes.layout_sim import scene_from_categories
 from scenes.objects import RestHeights
+from tamp.catalogue import CATALOGUE
 from tamp.execution.hand_reach import hand_can_place, restrict_to_hand
 from tamp.relations import get_relations
 from tamp.scene import scene_from_dict
@@ -27,7 +29,7 @@ def rest():
         ("pot", "cup", True),  # a cup stands tall enough in a pot for the fingers
         ("pot", "mug", True),
         ("plate", "salad_plate", True),  # shallow containers never block the hand
-        ("bowl", "small_bowl", True),
+        ("bowl", "small_bowl", True),  # the palm clears the bowl's rim (the fingers do not: hand_fits_well)
         ("tray", "pot", True),  # flat tops: not a container
     ],
 )
@@ -101,3 +103,61 @@ def test_restrict_drops_a_box_on_a_pot_that_the_rule_base_allows():
     restricted, removed = restrict_to_hand(scene, rel)
     assert ("pot_0", "box_0") in removed and ("large_plate_0", "box_0") not in removed
     assert restricted.support_array()[ids.index("large_plate_0"), ids.index("box_0")] == 1
+
+
+@pytest.fixture(scope="module")
+def hull():
+    from robots.hand_hull import HandHull
+
+    return HandHull.load()
+
+
+@pytest.mark.parametrize(
+    ("lower", "upper", "ok"),
+    [
+        ("bowl", "lid", False),  # the 20 cm palm holding the knob must go 4.5 cm into a 15 cm opening
+        ("bowl", "small_bowl", False),  # the finger outside the held rim meets the bowl's wall
+        ("bowl", "sponge", False),
+        ("large_plate", "plate", True),  # the tightest edge the skills build (3.8 mm)
+        ("shallow_bowl", "saucer", True),
+        ("small_bowl", "lid", True),  # the narrow knob grasp fits a small bowl
+        ("pot", "cup", True),  # chord pinches keep the palm inside the pot's opening
+        ("bowl", "cup", True),  # a tall cup: the hand stays above the rim
+        ("tray", "pot", True),  # flat tops: no well
+    ],
+)
+def test_hand_fits_well(lower, upper, ok, rest, hull):
+    from tamp.execution.hand_reach import hand_fits_well, well_clearance
+
+    assert hand_fits_well(lower, upper, rest, hull) is ok
+    if CATALOGUE[lower].top_surface == "recessed":
+        assert (well_clearance(lower, upper, rest, hull) > 0) is ok
+
+
+def test_hand_hull_fingers_open_symmetrically(hull):
+    closed, opened = hull.points(0.0), hull.points(0.08)
+    n = len(hull.palm)
+    assert np.array_equal(closed[:n], opened[:n])  # the palm does not move
+    fingers = opened[n:]
+    assert fingers[:, 1].max() == pytest.approx(-fingers[:, 1].min())
+    assert fingers[:, 1].max() - closed[n:, 1].max() == pytest.approx(0.04)
+    assert fingers[:, 2].max() == pytest.approx(FINGERTIP_Z, abs=1e-4)  # the fingertips, as robots.kinematics says
+
+
+def test_restrict_drops_the_edges_into_the_bowl_that_leave_the_hand_no_room():
+    scene = scene_from_categories(["bowl", "lid", "small_bowl", "sponge", "shallow_bowl", "saucer"])
+    restricted, removed = restrict_to_hand(scene, get_relations(scene))
+    assert {("bowl_0", "lid_0"), ("bowl_0", "small_bowl_0"), ("bowl_0", "sponge_0")} <= set(removed)
+    assert ("shallow_bowl_0", "saucer_0") not in removed and ("small_bowl_0", "lid_0") not in removed
+    ids = scene.ids
+    assert restricted.support_array()[ids.index("shallow_bowl_0"), ids.index("saucer_0")] == 1
+
+
+@pytest.mark.slow
+def test_the_tightest_edge_the_well_rule_keeps_is_built_by_the_skills():
+    # the edges it drops fail in the coverage sweep (scripts/coverage_sweep.py), after minutes of
+    # exhaustive search each: too slow for the suite
+    from tamp.skills.coverage import sweep_edge
+
+    cases = sweep_edge("large_plate", "plate", yaws=2)
+    assert all(c.ok for c in cases), [c.reason for c in cases]
