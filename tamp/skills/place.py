@@ -152,7 +152,8 @@ def _plan(world, mp: MotionPlanner, oid: str, support: str, base, q_pre, tcp, op
                          f"carry {oid} {_to(support)} (arm tucked)", mode, CARRY)
             steps += [m] if m is not None else []
         # in physics the loaded arm strays from the planned path by millimetres (more at a tray's
-        # corners): keep the drives' clearance on the transfer and the placing's on the way down
+        # corners): keep the pose above's clearance on the transfer (the drives' 15 mm in the cabinet,
+        # 8 mm on the table) and the placing's on the way down
         physics = mode == PHYSICS
         stage = "transfer"
         steps.append(mp.arm_to(q_pre, mp.checker(held_clearance=above_gap if physics else 0.0), "transfer",
