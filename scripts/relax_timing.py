@@ -6,7 +6,7 @@ Usage: python scripts/relax_timing.py --objects 30 50 100 200 --max-height 8 --s
 For each setting: the first ``--scenes`` test scenes, ``relax`` with default options after one
 warm-up call; wall time (perf_counter, what ``decision_time_s`` reports, inflated by a loaded
 machine) and CPU time of this process (process_time, closer to one quiet core) per decision,
-median and p95; the mean certified gap (T - bound) / T to the relaxation's own bound
+median and p95; the assignments charged to the budget and really solved (means); the mean certified gap (T - bound) / T to the relaxation's own bound
 (``info.gap``) and to the best cheap bound (with the Lagrangian bound of tamp.grouping.bounds,
 computed outside the timing). Writes JSON atomically and prints a
 markdown table.
@@ -40,7 +40,8 @@ def time_setting(n: int, h: int, scenes: int) -> dict[str, Any]:
         cpu = time.process_time() - cpu
         bound = min(max(plan.info["bound_s"], plan_time_bound(problem)), plan.plan_time_s)  # round-off only
         rows.append({"wall_s": plan.decision_time_s, "cpu_s": cpu, "gap": plan.info["gap"],
-                     "gap_best_bound": (plan.plan_time_s - bound) / plan.plan_time_s, "assignments": plan.info["assignments"]})
+                     "gap_best_bound": (plan.plan_time_s - bound) / plan.plan_time_s, "assignments": plan.info["assignments"],
+                     "solved": plan.info["solved"]})
     return {"rows": rows}
 
 
@@ -62,14 +63,15 @@ def main(argv: list[str] | None = None) -> int:
         write_json_atomic(args.out, results)
     print(f"load average {results['load_average']:.1f} at the start, {results['load_average_end']:.1f} at the end\n")
     print("| n x H | scenes | wall median (ms) | wall p95 (ms) | CPU median (ms) | CPU p95 (ms) | assignments (mean) "
-          "| gap to own bound | gap to best bound |")
-    print("|---|---|---|---|---|---|---|---|---|")
+          "| solved (mean) | gap to own bound | gap to best bound |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for key, value in results["settings"].items():
         rows = value["rows"]
         wall = np.array([r["wall_s"] for r in rows]) * 1000
         cpu = np.array([r["cpu_s"] for r in rows]) * 1000
         print(f"| {key} | {len(rows)} | {np.median(wall):.1f} | {np.percentile(wall, 95):.1f} | {np.median(cpu):.1f} "
               f"| {np.percentile(cpu, 95):.1f} | {np.mean([r['assignments'] for r in rows]):.1f} "
+              f"| {np.mean([r['solved'] for r in rows]):.1f} "
               f"| {100 * np.mean([r['gap'] for r in rows]):.2f} % | {100 * np.mean([r['gap_best_bound'] for r in rows]):.2f} % |")
     return 0
 
