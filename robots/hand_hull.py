@@ -4,7 +4,7 @@ The vertices of the collision meshes the URDF names (pybullet_data's ``franka_pa
 collision/hand.obj`` and ``finger.obj``), placed as ``panda_finger_joint1`` / ``2`` place them:
 both fingers at ``FINGER_Z`` along the hand's z axis, the left one ``width / 2`` along +y, the
 right one the same along -y and turned half a turn about z. PyBullet collides with the convex hull
-of each mesh, so a region that contains these points contains the hand (for a convex region).
+of each mesh, so a convex region that contains these points contains the hand.
 """
 
 from __future__ import annotations

@@ -118,18 +118,33 @@ def _cyl(radius, length, z_bottom) -> Part:
     return Part("cylinder", (float(radius), float(length)), (0.0, 0.0, float(z_bottom + length / 2)))
 
 
+def conical_outer_height(r_bottom: float, radius: float, height: float, thickness: float) -> float:
+    """The rise of a conical wall's outer face (from WALL_LIFT) that puts its inner top corner at ``height``."""
+    rise = height - WALL_LIFT
+    h_outer = rise
+    for _ in range(50):  # a fixed point: the wall's thickness tilts with the face it is normal to
+        h_outer = rise - thickness * (radius - r_bottom) / math.hypot(radius - r_bottom, h_outer)
+    return h_outer
+
+
+def well_inner_radius(features: dict[str, float], z: np.ndarray) -> np.ndarray:
+    """Radius of a recessed body's inner wall face at heights ``z`` above its base (features of
+    :func:`body_spec`): the outer face's radius moved in by the wall's horizontal thickness. The
+    wall's flat segments touch this circle, so a point inside it is inside the wall."""
+    well, radius, wall = features["floor_radius"], features["radius"], features["wall"]
+    h_outer = conical_outer_height(well, radius, features["height"], wall)
+    dr = radius - well
+    rise = np.maximum(np.asarray(z, dtype=float) - WALL_LIFT, 0.0)
+    return well + dr * rise / h_outer - wall * math.hypot(dr, h_outer) / h_outer
+
+
 def conical_wall(r_bottom: float, radius: float, height: float, thickness: float, segments: int = SEGMENTS) -> tuple[Part, ...]:
     """A ring of tilted boxes: outer face from (r_bottom, WALL_LIFT) to (radius, .), top edge at ``height``.
 
     The wall starts WALL_LIFT above z = 0, so only the floor touches the support: one contact
     manifold per resting object instead of one per wall segment.
     """
-    height -= WALL_LIFT
-    h_outer = height
-    for _ in range(50):  # the inner top corner must end at `height`: solve h_outer by iteration
-        dr, dz = radius - r_bottom, h_outer
-        length = math.hypot(dr, dz)
-        h_outer = height - thickness * dr / length
+    h_outer = conical_outer_height(r_bottom, radius, height, thickness)
     dr, dz = radius - r_bottom, h_outer
     length = math.hypot(dr, dz)
     half_tangent = radius * math.tan(math.pi / segments)

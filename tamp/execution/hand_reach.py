@@ -14,7 +14,7 @@ where the palm rule lets it go below the rim (:func:`hand_fits_well`: the Franka
 collision vertices at some grasp, holding and released, inside the supporter's sloping wall):
 this drops a lid, a small bowl or a sponge into the 7 cm deep bowl, which the skills never
 built at any base pose, grasp or yaw (the coverage sweep's only failing edges), while every edge
-they do build keeps at least 3.8 mm (a plate in a large plate). ``tamp run`` applies all three;
+they do build keeps at least 10 mm (a plate in a large plate). ``tamp run`` applies all three;
 the paper's abstract benchmarks (Tables I-III) use the rule base as is.
 """
 
@@ -25,15 +25,17 @@ import numpy as np
 from robots.hand_hull import HandHull
 from robots.kinematics import FINGER_Z, TCP_Z
 from scenes.objects import RestHeights
-from scenes.objects_geometry import WALL_LIFT, body_spec
+from scenes.objects_geometry import body_spec, well_inner_radius
 from tamp.catalogue import CATALOGUE
 from tamp.grasps import CHORD_DEPTH, FINGERTIP_BELOW_TCP, grasps_for
 from tamp.relations.model import Relations
 from tamp.scene import Scene
+from tamp.skills.place import RELEASE_MIN_OPENING
 
 FINGER_REACH = TCP_Z + FINGERTIP_BELOW_TCP - FINGER_Z  # fingertips below the palm (finger joints) [m]
 PALM_MARGIN = 0.005  # m the palm keeps above a supporter's rim
-WELL_MARGIN = 0.002  # m the hand keeps from a well's inner wall (the closest edge the skills build keeps 3.8 mm)
+WELL_MARGIN = 0.005  # m the hand keeps from a well's inner wall, as the palm above a rim (the edges the
+# skills never built leave at most 1.3 mm, the closest they build 10 mm)
 
 
 def hand_can_place(lower: str, upper: str, rest: RestHeights) -> bool:
@@ -50,23 +52,23 @@ def well_clearance(lower: str, upper: str, rest: RestHeights, hull: HandHull) ->
     the hand and the well's inner wall (negative: every grasp puts the hand into the wall).
 
     Every collision vertex of the hand below the rim, with the fingers closed on the object (the
-    place) and opened to the release width, must lie inside the conical wall's inner face at its
-    height; vertices above the rim are free. ``inf`` when some grasp keeps the whole hand above.
+    place) and opened as far as a release always opens (``RELEASE_MIN_OPENING`` past the holding
+    width, at most the grasp's opening), must lie inside the conical wall's inner face at its
+    height; vertices above the rim are free (a hull edge crossing the rim is not clipped: no kept
+    edge of the catalogue has one near the wall's top). ``inf`` when some grasp keeps the whole hand above.
     """
     f = body_spec(lower).features
-    well, height = f["floor_radius"], f["height"]
-    dr, dz = f["radius"] - well, height - WALL_LIFT
-    wall = f["wall"] * np.hypot(dr, dz) / dz  # the wall's horizontal thickness
+    height = f["height"]
     lift = np.array([0.0, 0.0, rest(lower, upper)])  # the upper object's frame in the lower's
     best = -np.inf
     for grasp in grasps_for(upper):
         room = np.inf
-        for width in (grasp.contact_width, grasp.width):
+        for width in (grasp.contact_width, min(grasp.width, grasp.contact_width + RELEASE_MIN_OPENING)):
             hand = hull.points(width) + np.array([0.0, 0.0, -TCP_Z])  # in the TCP frame
             pts = hand @ grasp.tcp_in_object[:3, :3].T + grasp.tcp_in_object[:3, 3] + lift
             low = pts[:, 2] < height
             if low.any():
-                inner = well + dr * np.clip((pts[low, 2] - WALL_LIFT) / dz, 0.0, 1.0) - wall
+                inner = well_inner_radius(f, pts[low, 2])
                 room = min(room, float((inner - np.hypot(pts[low, 0], pts[low, 1])).min()))
         best = max(best, room)
     return float(best)
@@ -75,7 +77,7 @@ def well_clearance(lower: str, upper: str, rest: RestHeights, hull: HandHull) ->
 def hand_fits_well(lower: str, upper: str, rest: RestHeights, hull: HandHull) -> bool:
     """True unless every grasp of ``upper`` put into a recessed ``lower`` brings the hand within
     ``WELL_MARGIN`` of the well's wall (or through it)."""
-    if CATALOGUE[lower].top_surface != "recessed" or CATALOGUE[lower].shape == "box":
+    if CATALOGUE[lower].top_surface != "recessed":
         return True
     return well_clearance(lower, upper, rest, hull) >= WELL_MARGIN
 

@@ -40,6 +40,7 @@ CARRY_CLEARANCE = 0.015  # m a carried object keeps from the objects it passes (
 # n15 H4 seed 9509)
 LOWER_CLEARANCE = NEIGHBOUR_CLEARANCE - 0.002  # m on the way down with riders: the place pose keeps
 # NEIGHBOUR_CLEARANCE, and a Cartesian line may stray 2 mm from the straight one between its waypoints
+RELEASE_MIN_OPENING = 0.006  # m: a release opens at least this far past the holding width (touching or not)
 NEIGHBOUR = "a neighbour within"  # the reason a place candidate too close to another object is counted under
 
 
@@ -206,7 +207,7 @@ def release_width(world, oid: str, open_width: float) -> float:
     from tamp.motion.world_adapter import is_collision_free
 
     now = world.robot.gripper_width()
-    widths = np.linspace(open_width, min(now + 0.006, open_width), 6)
+    widths = np.linspace(open_width, min(now + RELEASE_MIN_OPENING, open_width), 6)
     try:
         for width in widths:
             if is_collision_free(world, gripper=float(width), ignore=[oid]):

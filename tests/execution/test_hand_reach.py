@@ -115,10 +115,10 @@ def hull():
 @pytest.mark.parametrize(
     ("lower", "upper", "ok"),
     [
-        ("bowl", "lid", False),  # the 20 cm palm holding the knob must go 4.5 cm into a 15 cm opening
+        ("bowl", "lid", False),  # the lid rests 4.5 cm deep: the 20 cm palm over its knob meets the rim
         ("bowl", "small_bowl", False),  # the finger outside the held rim meets the bowl's wall
         ("bowl", "sponge", False),
-        ("large_plate", "plate", True),  # the tightest edge the skills build (3.8 mm)
+        ("large_plate", "plate", True),  # the tightest edge the skills build (10 mm)
         ("shallow_bowl", "saucer", True),
         ("small_bowl", "lid", True),  # the narrow knob grasp fits a small bowl
         ("pot", "cup", True),  # chord pinches keep the palm inside the pot's opening
@@ -131,7 +131,7 @@ def test_hand_fits_well(lower, upper, ok, rest, hull):
 
     assert hand_fits_well(lower, upper, rest, hull) is ok
     if CATALOGUE[lower].top_surface == "recessed":
-        assert (well_clearance(lower, upper, rest, hull) > 0) is ok
+        assert (well_clearance(lower, upper, rest, hull) >= 0.005) is ok
 
 
 def test_hand_hull_fingers_open_symmetrically(hull):

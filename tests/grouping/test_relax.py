@@ -114,6 +114,63 @@ def test_children_kept_aside_are_solved_only_when_a_later_dive_needs_them():
     assert solve_problem(p, "relax", options={"dives": 1}).info["assignments"] < four.info["solved"] <= four.info["assignments"]
 
 
+def _eager_repaired_plan(problem, model, rounds, forbid, dives, max_assignments):
+    """The search with every child solved as soon as it is kept (the plan the lazy search must equal)."""
+    import heapq
+
+    from tamp.grouping.relax import arc_cost_of, decode_successors
+    from tamp.grouping.relaxation import assign, first_overweight_arcs, initial_relaxation
+
+    gain, forbidden, succ, _ = initial_relaxation(problem, fit_pairs=True)
+    other = "first" if forbid == "cuts" else "cuts"
+    best, aside, start, pushed, solved = None, [], (forbidden, succ, 0), 0, 1
+    for dive in range(dives):
+        if start is None:
+            break
+        forbidden, succ, depth = start
+        while True:
+            groups, overweight, cut_arcs = decode_successors(problem, succ, model)
+            t = arc_cost_of(succ, model, cut_arcs)
+            if best is None or t < best[0] - 1e-12:
+                best = (t, groups)
+            if not overweight or depth >= rounds:
+                break
+            if dive + 1 < dives and solved < max_assignments:
+                alt = forbidden.copy()
+                for a, b in first_overweight_arcs(problem, succ) if other == "first" else cut_arcs:
+                    alt[a, b] = True
+                alt_succ = assign(problem, gain, alt)
+                solved += 1
+                pushed += 1
+                value = float(gain[np.flatnonzero(alt_succ >= 0), alt_succ[alt_succ >= 0]].sum())
+                heapq.heappush(aside, (-value, pushed, alt, alt_succ, depth + 1))
+            for a, b in cut_arcs if forbid == "cuts" else first_overweight_arcs(problem, succ):
+                forbidden[a, b] = True
+            succ = assign(problem, gain, forbidden)
+            solved += 1
+            depth += 1
+        start = None
+        if aside and solved < max_assignments:
+            _, _, forbidden, succ, depth = heapq.heappop(aside)
+            start = (forbidden, succ, depth)
+    return best[1], solved
+
+
+@pytest.mark.parametrize(("n", "seeds"), [(50, range(6)), (100, range(4))])
+def test_lazy_children_give_the_plans_of_eager_ones(n, seeds):
+    from tamp.grouping.bounds import arc_model
+    from tamp.grouping.relax import repaired_plan
+
+    for seed in seeds:
+        p = problem_of(n, 8, seed)
+        model = arc_model(p)
+        for dives, budget, forbid in [(4, 40, "cuts"), (4, 12, "first"), (3, 1000, "cuts")]:
+            groups, stats, _ = repaired_plan(p, model, 200, forbid, dives, budget)
+            eager_groups, eager_solved = _eager_repaired_plan(p, model, 200, forbid, dives, budget)
+            assert groups == eager_groups
+            assert stats["assignments"] == eager_solved and stats["solved"] <= eager_solved
+
+
 def test_repairs_by_cuts_beat_the_first_overweight_rule_on_average():
     problems = [problem_of(50, 8, seed) for seed in range(10)]
     cuts = np.mean([solve_problem(p, "relax", options={"dives": 1}).plan_time_s for p in problems])
