@@ -44,19 +44,27 @@ def rider_poses(world) -> dict[str, np.ndarray]:
 
 
 def stack_intact_records(world, before: dict[str, np.ndarray], stage: str) -> list[CheckRecord]:
-    """One record per rider: how far it slid relative to the grasped object since ``before``."""
+    """One record per rider: how far it slid on the object it stands on since ``before`` (poses
+    relative to the grasped object, :func:`rider_poses`), against the tolerance that keeps it on
+    that object. Measured on its own support, not on the grasped bottom: a cup may slide 11 mm on
+    a pot's wide floor (its bound is 80 mm) and carry its lid along, which then stays on the cup
+    (generated scene n9 H5 seed 9804, heuristic: the lid's 15.6 mm over the pot failed the lid's
+    10 mm bound although it had not left the cup)."""
     from scenes.world_physics import support_tolerance
 
     now = rider_poses(world)
     chain = [world.grasp.object_id, *world.grasp.riders]
+    identity = np.eye(4)
     out = []
     for r, rel in before.items():
         below = chain[chain.index(r) - 1]
         tol = max(SLIP_TOL, support_tolerance(world.category(below), world.category(r)))
-        slip = float(np.linalg.norm(now[r][:3, 3] - rel[:3, 3]))
-        reasons = () if slip <= tol else (f"slid {slip * 1000:.1f} mm on the carried stack during {stage} "
+        on_now = np.linalg.inv(now.get(below, identity)) @ now[r]  # the grasped object is the identity
+        on_before = np.linalg.inv(before.get(below, identity)) @ rel
+        slip = float(np.linalg.norm(on_now[:3, 3] - on_before[:3, 3]))
+        reasons = () if slip <= tol else (f"slid {slip * 1000:.1f} mm on {below} during {stage} "
                                           f"(more than the {tol * 1000:.0f} mm that keep it on {below})",)
-        out.append(CheckRecord("stack_intact", r, world.grasp.object_id, slip <= tol, slip, reasons))
+        out.append(CheckRecord("stack_intact", r, below, slip <= tol, slip, reasons))
     return out
 
 

@@ -134,3 +134,29 @@ def test_knob_grasp_pinches_the_knob_not_the_disc(make_world):
     world.command(base=base, arm=arm, gripper=cmd.grasp.width)
     width = close_gripper(world, "lid_0")
     assert width < cmd.grasp.width - 0.008
+
+
+def test_a_rider_slides_on_the_object_below_it_not_on_the_grasped_one(make_world):
+    """A cup sliding on its saucer carries its lid along: the lid has not slid on the cup (n9 H5
+    seed 9804: a lid carried 15.6 mm over a pot by its cup failed its 10 mm bound on the cup)."""
+    world = make_world(sim_scene(["saucer", "cup", "lid"], seed=3))
+    ids = ["saucer_0", "cup_0", "lid_0"]
+    _stack(world, ids)
+    world.attach("saucer_0", riders=ids[1:])
+
+    def shift(oids, dx):
+        for oid in oids:
+            pose = world.object_pose(oid).copy()
+            pose[0, 3] += dx
+            world.set_object_pose(oid, pose)
+
+    before = rider_poses(world)
+    shift(ids[1:], 0.015)  # cup and lid together, 15 mm across the saucer (35 mm keep the cup on it)
+    records = {c.object_id: c for c in stack_intact_records(world, before, "the drive")}
+    assert records["cup_0"].ok and records["cup_0"].target == "saucer_0"
+    assert records["cup_0"].value == pytest.approx(0.015, abs=1e-6)
+    assert records["lid_0"].ok and records["lid_0"].target == "cup_0" and records["lid_0"].value < 1e-6
+    shift(["lid_0"], 0.015)  # now the lid alone: 15 mm on the cup, more than its 10 mm
+    lid = next(c for c in stack_intact_records(world, before, "the drive") if c.object_id == "lid_0")
+    assert not lid.ok and lid.value == pytest.approx(0.015, abs=1e-6)
+    assert "slid 15.0 mm on cup_0 during the drive" in lid.reasons[0]
