@@ -37,6 +37,7 @@ from tamp.scene import Scene
 DT = 0.001  # s: physics step (1 kHz)
 SOLVER_ITERATIONS = 100
 SPAWN_CLEARANCE = 0.0005  # m above the table when spawning (no initial penetration)
+REST_CONTACT = 0.002  # m: an object this close above another rests on it (stack_above)
 CONSTRAINT_FORCE = 2000.0  # N: the grasp constraint's maximum force
 # collision filter groups: in "query" mode resting objects and furniture collide only with the
 # robot and what it holds (so a query skips the table's resting contacts); "physics" mode: all
@@ -122,6 +123,8 @@ class World:
             spec = body_spec(o.category, mass=o.weight)
             pose = object_pose(o.position[0], o.position[1], z, o.yaw)
             self.objects[o.id] = spawn_object(c, o.id, spec, pose, visual=True)
+        for ob in self.objects.values():
+            pb.changeDynamics(ob.body, -1, activationState=pb.ACTIVATION_STATE_ENABLE_SLEEPING, physicsClientId=c)
         self.static_names = {self.floor: "floor", self.table: "table", self.cabinet: "cabinet"}
         self.body_names = {**self.static_names, **{ob.body: oid for oid, ob in self.objects.items()}}
         self.grasp: Attachment | None = None
@@ -203,6 +206,7 @@ class World:
     def set_object_pose(self, object_id: str, pose: np.ndarray) -> None:
         """Teleport an object (zero velocity); use for setting up tests and planning states."""
         self.objects[self._known(object_id)].set_pose(self.client, pose)
+        self.wake([object_id])
 
     def category(self, object_id: str) -> str:
         return self.objects[self._known(object_id)].spec.category
@@ -223,19 +227,27 @@ class World:
     def stack_above(self, object_id: str) -> list[str]:
         """Objects resting (directly or through others) on ``object_id``, found from contacts."""
         self.collision_mode("physics")
-        pb.performCollisionDetection(physicsClientId=self.client)
         above: list[str] = []
         frontier = [object_id]
         while frontier:
             low = frontier.pop()
             low_z = self.object_pose(low)[2, 3]
-            for pt in pb.getContactPoints(bodyA=self.objects[low].body, physicsClientId=self.client):
-                other = self.body_names.get(pt[2])
-                if other in self.objects and other not in above and other != object_id:
-                    if self.object_pose(other)[2, 3] > low_z + 1e-4:
-                        above.append(other)
-                        frontier.append(other)
+            for other in self.objects:
+                if other in above or other == object_id or not self.touching(low, other, REST_CONTACT):
+                    continue
+                if self.object_pose(other)[2, 3] > low_z + 1e-4:
+                    above.append(other)
+                    frontier.append(other)
         return above
+
+    def touching(self, a: str, b: str, distance: float = 1e-3) -> bool:
+        """Whether two bodies (object ids, 'table', 'cabinet', 'floor') are closer than ``distance`` (m).
+
+        A direct closest-point query: Bullet computes no new contacts between two sleeping bodies."""
+        self.collision_mode("physics")
+        ids = {name: body for body, name in self.body_names.items()}
+        ba, bb = ids[a], ids[b]
+        return bool(pb.getClosestPoints(ba, bb, distance, physicsClientId=self.client))
 
     # --- grasping ---------------------------------------------------------------------------
     def attach(self, object_id: str, riders: Iterable[str] | None = None) -> Attachment:
@@ -260,12 +272,19 @@ class World:
         )
         pb.changeConstraint(cid, maxForce=CONSTRAINT_FORCE, physicsClientId=self.client)
         self._gripper_contacts(obj.body, enabled=False)
+        self.wake([object_id, *rider_ids])
         self.grasp = Attachment(
             object_id, cid, inv_tcp @ obj.pose(self.client),
             {r: inv_tcp @ self.objects[r].pose(self.client) for r in rider_ids},
         )
         self._apply_masks()
         return self.grasp
+
+    def wake(self, object_ids: Iterable[str]) -> None:
+        """Wake resting objects that are moved or let go (a sleeping body ignores gravity and contacts)."""
+        for oid in object_ids:
+            pb.changeDynamics(self.objects[oid].body, -1, activationState=pb.ACTIVATION_STATE_WAKE_UP,
+                              physicsClientId=self.client)
 
     def held_loads(self) -> tuple[tuple[float, np.ndarray], ...]:
         """(mass kg, centre of mass in the TCP frame) of the held object and each rider, for the
@@ -289,6 +308,7 @@ class World:
         if self.grasp is None:
             raise RuntimeError("detach(): nothing is held")
         pb.removeConstraint(self.grasp.constraint, physicsClientId=self.client)
+        self.wake(self.grasp.held)
         self._gripper_contacts(self.objects[self.grasp.object_id].body, enabled=True)
         oid, self.grasp = self.grasp.object_id, None
         self._apply_masks()
@@ -396,6 +416,7 @@ class World:
             if (tuple(p), tuple(o), tuple(v), tuple(w)) != (pos, orn, lin, ang):
                 pb.resetBasePositionAndOrientation(body, pos, orn, physicsClientId=c)
                 pb.resetBaseVelocity(body, lin, ang, physicsClientId=c)
+                self.wake([oid])
 
     # --- placement helpers ------------------------------------------------------------------
     def rest_height(self, lower: str, upper: str) -> float:

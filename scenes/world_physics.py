@@ -49,12 +49,6 @@ def settle(world: World, seconds: float = SETTLE_SECONDS) -> None:
     world.step(int(round(seconds / world.time_step)))
 
 
-def _touching(world: World, a: int, b: int) -> bool:
-    world.collision_mode("physics")
-    pb.performCollisionDetection(physicsClientId=world.client)
-    return any(pt[8] < 1e-3 for pt in pb.getContactPoints(a, b, physicsClientId=world.client))
-
-
 def support_tolerance(lower: str, upper: str) -> float:
     """How far (m) ``upper``'s centre may be from ``lower``'s while its contact area still lies on
     ``lower``: half the difference of ``lower``'s outline and ``upper``'s contact size, at least
@@ -86,14 +80,12 @@ def check_rest(
         below = world.object_pose(support)
         expected_z = below[2, 3] + world.rest_height(world.category(support), world.category(object_id))
         centre = below[:2, 3]
-        body = world.objects[support].body
         centre_tol = support_tolerance(world.category(support), world.category(object_id))
     else:
         expected_z = world.support_surface(support)
         centre = np.asarray(expected_xy if expected_xy is not None else pose[:2, 3], dtype=float)
         centre_tol = CENTRE_TOL if centre_tol is None else centre_tol
-        body = world.table if support == "table" else world.cabinet
-    touching = _touching(world, world.objects[object_id].body, body)
+    touching = world.touching(object_id, support)
     height_error = float(pose[2, 3] - expected_z)
     centre_offset = float(np.linalg.norm(pose[:2, 3] - centre))
     tilt = float(np.arccos(np.clip(pose[2, 2], -1.0, 1.0)))
