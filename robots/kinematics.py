@@ -275,6 +275,22 @@ def pose_to_matrix(position, quat) -> np.ndarray:
     return transform(quat_to_matrix(quat), position)
 
 
+def compose_poses(position, quat, offset_position, offset_quat):
+    """(position, quaternion) of pose ``offset`` expressed in the frame at (``position``, ``quat``):
+    the product of the two poses in scalar floats (PyBullet's multiplyTransforms rounds to ~1e-6)."""
+    x1, y1, z1, w1 = (float(v) for v in quat)
+    x2, y2, z2, w2 = (float(v) for v in offset_quat)
+    px, py, pz = (float(v) for v in offset_position)
+    # v' = v + 2 w (u x v) + 2 u x (u x v), u = (x1, y1, z1)
+    cx, cy, cz = y1 * pz - z1 * py, z1 * px - x1 * pz, x1 * py - y1 * px
+    dx, dy, dz = y1 * cz - z1 * cy, z1 * cx - x1 * cz, x1 * cy - y1 * cx
+    pos = (float(position[0]) + px + 2.0 * (w1 * cx + dx), float(position[1]) + py + 2.0 * (w1 * cy + dy),
+           float(position[2]) + pz + 2.0 * (w1 * cz + dz))
+    orn = (w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2, w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+           w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2, w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2)
+    return pos, orn
+
+
 def matrix_to_pose(t: np.ndarray) -> tuple[tuple[float, float, float], tuple[float, float, float, float]]:
     """(position, quaternion) of a 4x4 pose."""
     return tuple(float(v) for v in t[:3, 3]), matrix_to_quat(t[:3, :3])

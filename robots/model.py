@@ -144,13 +144,18 @@ class MobilePanda:
         base = self.base_pose()
         tcp, jac = tcp_jacobian(q, arm_base_transform(base))
         h = 1e-3  # rad: the second directional derivative along dq gives the centripetal terms
-        tcp_fwd, tcp_back = tcp_transform(q + h * dq, base), tcp_transform(q - h * dq, base)
+        moving = bool(np.any(dq))
+        if moving:
+            tcp_fwd, tcp_back = tcp_transform(q + h * dq, base), tcp_transform(q - h * dq, base)
         for mass, com in loads:
             c = np.r_[np.asarray(com, dtype=float), 1.0]
             p = tcp @ c
-            d = p[:3] - tcp[:3, 3]
-            j_point = jac[:3] - np.cross(d, jac[3:].T).T  # v_p = v_tcp + w x d
-            accel = j_point @ ddq + ((tcp_fwd @ c) - 2 * p + (tcp_back @ c))[:3] / h**2
+            dx, dy, dz = p[:3] - tcp[:3, 3]
+            skew = np.array([[0.0, -dz, dy], [dz, 0.0, -dx], [-dy, dx, 0.0]])
+            j_point = jac[:3] - skew @ jac[3:]  # v_p = v_tcp + w x d
+            accel = j_point @ ddq
+            if moving:
+                accel = accel + ((tcp_fwd @ c) - 2 * p + (tcp_back @ c))[:3] / h**2
             tau += j_point.T @ (mass * (accel - gravity))
         return tau
 

@@ -39,6 +39,7 @@ KNOB_CLEARANCE = 0.008  # m: the same for a lid's knob
 MAX_WIDTH = 0.08  # Franka Hand
 FINGERTIP_BELOW_TCP = 0.0072  # fingertips are this far past the TCP along the approach
 APPROACH_DISTANCE = 0.08  # m: pre-grasp offset back along the approach
+RELEASE_MIN_OPENING = 0.006  # m: a release opens at least this far past the holding width (touching or not)
 RIM_ANGLES = 8
 CHORD = 0.056  # m: a chord pinch's contact width across the rim's outer edge
 CHORD_TIP = 0.008  # m: where the fingertips touch, past the TCP along the approach

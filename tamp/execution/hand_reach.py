@@ -27,10 +27,9 @@ from robots.kinematics import FINGER_Z, TCP_Z
 from scenes.objects import RestHeights
 from scenes.objects_geometry import body_spec, well_inner_radius
 from tamp.catalogue import CATALOGUE
-from tamp.grasps import CHORD_DEPTH, FINGERTIP_BELOW_TCP, grasps_for
+from tamp.grasps import CHORD_DEPTH, FINGERTIP_BELOW_TCP, RELEASE_MIN_OPENING, grasps_for
 from tamp.relations.model import Relations
 from tamp.scene import Scene
-from tamp.skills.place import RELEASE_MIN_OPENING
 
 FINGER_REACH = TCP_Z + FINGERTIP_BELOW_TCP - FINGER_Z  # fingertips below the palm (finger joints) [m]
 PALM_MARGIN = 0.005  # m the palm keeps above a supporter's rim

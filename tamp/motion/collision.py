@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 import pybullet as pb
 
-from robots.kinematics import matrix_to_pose, pose_to_matrix
+from robots.kinematics import compose_poses, matrix_to_pose, pose_to_matrix
 
 BROADPHASE = "broadphase"
 PAIRWISE = "pairwise"
@@ -44,6 +44,9 @@ class Attachment:
     link: int
     offset: np.ndarray
     touching_links: frozenset[int] = frozenset()  # robot links it may touch (the gripper)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "offset_pose", matrix_to_pose(np.asarray(self.offset, dtype=float)))
 
 
 def attachment_offset(client: int, robot: int, link: int, body: int) -> np.ndarray:
@@ -117,7 +120,7 @@ class CollisionChecker:
                                     targetVelocities=self._zero_velocities, physicsClientId=self.client)
         for att in self.attachments:
             st = pb.getLinkState(self.robot, att.link, computeForwardKinematics=True, physicsClientId=self.client)
-            pos, orn = matrix_to_pose(pose_to_matrix(st[4], st[5]) @ att.offset)
+            pos, orn = compose_poses(st[4], st[5], *att.offset_pose)
             pb.resetBasePositionAndOrientation(att.body, pos, orn, physicsClientId=self.client)
 
     def _contact_collides(self, a: int, link_a: int, b: int, link_b: int, distance: float) -> bool:

@@ -21,7 +21,7 @@ from collections import Counter
 import numpy as np
 
 from robots.kinematics import rot_z, shoulder_distance, transform, yaw_of
-from tamp.grasps import APPROACH_DISTANCE
+from tamp.grasps import APPROACH_DISTANCE, RELEASE_MIN_OPENING
 from tamp.motion.planning import PlanningFailure
 from tamp.skills.candidates import LIFT, REACH, base_candidates, lifted, unique
 from tamp.skills.command import KINEMATIC, PHYSICS, Command, Detach, Infeasible, Open, Settle
@@ -40,7 +40,6 @@ CARRY_CLEARANCE = 0.015  # m a carried object keeps from the objects it passes (
 # n15 H4 seed 9509)
 LOWER_CLEARANCE = NEIGHBOUR_CLEARANCE - 0.002  # m on the way down with riders: the place pose keeps
 # NEIGHBOUR_CLEARANCE, and a Cartesian line may stray 2 mm from the straight one between its waypoints
-RELEASE_MIN_OPENING = 0.006  # m: a release opens at least this far past the holding width (touching or not)
 NEIGHBOUR = "a neighbour within"  # the reason a place candidate too close to another object is counted under
 
 

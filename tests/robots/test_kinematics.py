@@ -4,8 +4,11 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from robots.kinematics import (
+    compose_poses,
     matrix_to_pose,
     matrix_to_quat,
     pose_to_matrix,
@@ -51,3 +54,16 @@ def test_pose_and_quaternion_round_trip():
     pos, quat = matrix_to_pose(pose)
     assert np.allclose(pose_to_matrix(pos, quat), pose, atol=1e-12)
     assert quat == matrix_to_quat(pose[:3, :3]) and quat[3] >= 0
+
+
+_coord = st.floats(-3.0, 3.0, allow_nan=False)
+_quat = st.tuples(*[st.floats(-1.0, 1.0, allow_nan=False)] * 4).filter(lambda q: sum(v * v for v in q) > 1e-2)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.tuples(_coord, _coord, _coord), _quat, st.tuples(_coord, _coord, _coord), _quat)
+def test_compose_poses_is_the_product_of_the_pose_matrices(p, q, op, oq):
+    q, oq = (tuple(np.asarray(v) / np.linalg.norm(v)) for v in (q, oq))
+    pos, orn = compose_poses(p, q, op, oq)
+    np.testing.assert_allclose(pose_to_matrix(pos, orn), pose_to_matrix(p, q) @ pose_to_matrix(op, oq), atol=1e-12)
+    assert abs(np.linalg.norm(orn) - 1.0) < 1e-12
