@@ -159,7 +159,7 @@ def _apply(world, cmd, limits: JointLimits, blimits: JointLimits, records: list,
         elif isinstance(step, Close):
             exports.append(GripperEvent("grasp", cmd.grasp.contact_width, speed, force=world.config.gripper.grasp_force,
                                         label=step.object_id))
-            world.set_robot(gripper=cmd.grasp.contact_width)
+            world.set_robot(gripper=cmd.grasp.hold_width)
         elif isinstance(step, Attach):
             world.attach(step.object_id, riders=list(step.riders))
         elif isinstance(step, Detach):

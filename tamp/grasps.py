@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from robots.kinematics import rot_z, transform
-from scenes.objects_geometry import body_spec
+from scenes.objects_geometry import LIP_INNER_RADIUS, body_spec
 from tamp.catalogue import CATALOGUE
 
 PLACE_CLEARANCE = 0.001  # m above contact when placing (settles best, shared/facts.md)
@@ -39,6 +39,8 @@ KNOB_CLEARANCE = 0.008  # m: the same for a lid's knob
 MAX_WIDTH = 0.08  # Franka Hand
 FINGERTIP_BELOW_TCP = 0.0072  # fingertips are this far past the TCP along the approach
 APPROACH_DISTANCE = 0.08  # m: pre-grasp offset back along the approach
+FINGER_PAD_GAP = 0.0022  # m: the fingers' collision pads stand this much closer together than the
+# gripper's width reading (the URDF's finger.obj, 1.1 mm each), so they touch an object of width w at a reading of w + 2.2 mm
 RELEASE_MIN_OPENING = 0.006  # m: a release opens at least this far past the holding width (touching or not)
 RIM_ANGLES = 8
 CHORD = 0.056  # m: a chord pinch's contact width across the rim's outer edge
@@ -58,6 +60,11 @@ class Grasp:
     width: float
     contact_width: float
     stack: bool
+
+    @property
+    def hold_width(self) -> float:
+        """The gripper's width reading when its fingers hold the object (what planning sets)."""
+        return min(MAX_WIDTH, self.contact_width + FINGER_PAD_GAP)
 
     @property
     def approach(self) -> np.ndarray:
@@ -89,10 +96,14 @@ def _opening(contact: float) -> float:
 
 
 def _rim_grasps(category: str, radius_outer: float, radius_inner: float, height: float, depth: float,
-                stack: bool = True) -> list[Grasp]:
-    """Top-down grasps straddling a wall whose top spans radius_inner..radius_outer."""
-    r = 0.5 * (radius_outer + radius_inner)
-    contact = radius_outer - radius_inner
+                stack: bool = True, slope: float = 0.0) -> list[Grasp]:
+    """Top-down grasps straddling a wall whose top spans radius_inner..radius_outer and whose inner
+    face runs in by ``slope`` (m per m of depth: a conical wall). The outer finger closes on the
+    top's outer edge, the inner one on the inner face at the fingertips' depth, so the fingers hold
+    the wall ``slope x depth`` wider than its top, centred that much further in (the object slid by
+    half of it in the hand when the TCP was put at the top's centre: 3.9 mm for a plate)."""
+    contact = radius_outer - radius_inner + slope * depth
+    r = radius_outer - 0.5 * contact
     z = height - depth + FINGERTIP_BELOW_TCP
     out = []
     for k in range(RIM_ANGLES):
@@ -101,6 +112,18 @@ def _rim_grasps(category: str, radius_outer: float, radius_inner: float, height:
         tcp = _frame((0, 0, -1), radial, (r * radial[0], r * radial[1], z))
         out.append(Grasp(category, "rim", f"rim_{k}", tcp, _opening(contact), contact, stack))
     return out
+
+
+def _cup_rim_grasps(category: str, f: dict, depth: float = 0.012, handle: bool = False) -> list[Grasp]:
+    """Top-down grasps on a cup's rim: over one of the four lid tabs (every quarter turn) the fingers
+    hold tab and wall, from the tabs' inner radius out; between the tabs the wall alone (its
+    thickness and its taper over the fingertips' depth); a mug has none over its handle (the outer
+    finger closed on the handle's top bar, 38 mm wide, and between the tabs a wall-and-tab model
+    was off by 5 mm)."""
+    slope = (f["radius"] - f["bottom_radius"]) / f["height"]
+    tabs = _rim_grasps(category, f["radius"], LIP_INNER_RADIUS, f["height"], depth, stack=False)
+    wall = _rim_grasps(category, f["radius"], f["radius"] - f["wall"], f["height"], depth, stack=False, slope=slope)
+    return [tabs[k] if (4 * k) % RIM_ANGLES == 0 else wall[k] for k in range(RIM_ANGLES) if not (handle and k == 0)]
 
 
 def _chord_grasps(category: str, radius: float, height: float, tilts_deg=CHORD_TILTS_DEG,
@@ -164,7 +187,8 @@ def grasps_for(category: str) -> list[Grasp]:
     if cat.shape in ("disc", "bowl", "pot"):
         wall_h = f["wall"] * math.hypot(f["radius"] - f["floor_radius"], f["height"]) / f["height"]
         depth = min(0.012, 0.4 * f["height"])
-        return [*_rim_grasps(category, f["radius"], f["radius"] - wall_h, f["height"], depth),
+        slope = (f["radius"] - f["floor_radius"]) / f["height"]
+        return [*_rim_grasps(category, f["radius"], f["radius"] - wall_h, f["height"], depth, slope=slope),
                 *_chord_grasps(category, f["radius"], f["height"])]
     if category == "tray":
         return _corner_grasps(category, f["half_x"], f["half_y"], 0.5 * f["height"] + FINGERTIP_BELOW_TCP)
@@ -178,7 +202,7 @@ def grasps_for(category: str) -> list[Grasp]:
         return grasps
     if cat.shape == "cup":
         # the fingers cover the rim a lid sits on: not a grasp for carrying a lidded cup
-        rim = _rim_grasps(category, f["radius"], 0.030, f["height"], 0.012, stack=False)
+        rim = _cup_rim_grasps(category, f, handle=category == "mug")
         # vertical chord pinches: the hand stays within a pot's wall, so a cup can go into a pot
         rim += _chord_grasps(category, f["radius"], f["height"], (0.0,), stack=False)
         if category == "mug":

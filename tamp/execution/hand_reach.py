@@ -34,7 +34,7 @@ from tamp.scene import Scene
 FINGER_REACH = TCP_Z + FINGERTIP_BELOW_TCP - FINGER_Z  # fingertips below the palm (finger joints) [m]
 PALM_MARGIN = 0.005  # m the palm keeps above a supporter's rim
 WELL_MARGIN = 0.005  # m the hand keeps from a well's inner wall, as the palm above a rim (the edges the
-# skills never built leave at most 1.3 mm, the closest they build 10 mm)
+# skills never built leave at most 0.6 mm, the closest they build 9.7 mm)
 
 
 def hand_can_place(lower: str, upper: str, rest: RestHeights) -> bool:
@@ -62,7 +62,7 @@ def well_clearance(lower: str, upper: str, rest: RestHeights, hull: HandHull) ->
     best = -np.inf
     for grasp in grasps_for(upper):
         room = np.inf
-        for width in (grasp.contact_width, min(grasp.width, grasp.contact_width + RELEASE_MIN_OPENING)):
+        for width in (grasp.hold_width, min(grasp.width, grasp.hold_width + RELEASE_MIN_OPENING)):
             hand = hull.points(width) + np.array([0.0, 0.0, -TCP_Z])  # in the TCP frame
             pts = hand @ grasp.tcp_in_object[:3, :3].T + grasp.tcp_in_object[:3, 3] + lift
             low = pts[:, 2] < height

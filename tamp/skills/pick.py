@@ -105,7 +105,7 @@ def pick(world, mp: MotionPlanner, object_id: str, *, riders: tuple[str, ...] = 
 def _look_ahead(world, mp: MotionPlanner, oid: str, riders, support: str, base, g, q_grasp, then: Then):
     """``then()`` from the lifted state of this candidate (set kinematically), before any pick motion is planned."""
     with world.saved():
-        world.set_robot(base=base, arm=q_grasp, gripper=g.contact_width)
+        world.set_robot(base=base, arm=q_grasp, gripper=g.hold_width)
         world.attach(oid, riders=list(riders))
         grasped = world.robot.tcp_transform()
         lift = mp.checker(allowed=[(oid, support), ("robot", oid)])
@@ -143,7 +143,7 @@ def _plan(world, mp: MotionPlanner, oid: str, riders, support: str, base, g, q_p
         stage = "approach"
         steps.append(mp.arm_line(tcp, mp.checker(allowed=[("robot", oid)]), "approach", f"approach {oid}"))
         steps.append(Close(oid, f"grasp {oid}"))
-        world.set_robot(gripper=g.contact_width)
+        world.set_robot(gripper=g.hold_width)
         world.attach(oid, riders=list(riders))
         steps.append(Attach(oid, tuple(riders)))
         stage = "lift"

@@ -118,7 +118,7 @@ def hull():
         ("bowl", "lid", False),  # the lid rests 4.5 cm deep: the 20 cm palm over its knob meets the rim
         ("bowl", "small_bowl", False),  # the finger outside the held rim meets the bowl's wall
         ("bowl", "sponge", False),
-        ("large_plate", "plate", True),  # the tightest edge the skills build (10 mm)
+        ("large_plate", "plate", True),  # the tightest edge the skills build (9.7 mm)
         ("shallow_bowl", "saucer", True),
         ("small_bowl", "lid", True),  # the narrow knob grasp fits a small bowl
         ("pot", "cup", True),  # chord pinches keep the palm inside the pot's opening

@@ -92,3 +92,31 @@ def test_chord_pinch_closes_on_the_rim_and_lifts(all_categories_world, name):
         if world.grasp is not None:
             world.detach()
         world.restore(snap)
+
+
+RIM = sorted(c for c in CATALOGUE if any(g.kind == "rim" for g in grasps_for(c)))
+
+
+@pytest.mark.parametrize("name", RIM)
+def test_rim_grasps_hold_the_object_where_the_grasp_model_says(make_world, name):
+    """The fingers close on the wall's outer top edge and on its inner face at the fingertips'
+    depth, so the object does not slide in the hand as they close (a plate slid 3.9 mm with the
+    TCP at the wall top's centre and hit a large plate's well on the way down; a cup's rim between
+    its lid tabs is the wall alone, 5 mm off a wall-and-tab model). Every other rim grasp is checked."""
+    from scenes.world_physics import settle
+
+    for g in [g for g in grasps_for(name) if g.kind == "rim"][::2 if name != "mug" else 1]:
+        world = make_world(sim_scene([name], seed=2))
+        settle(world, 0.3)
+        oid = f"{name}_0"
+        cmd = pick(world, MotionPlanner(world), oid, grasp_filter=lambda x, n=g.name: x.name == n)
+        assert isinstance(cmd, Command), cmd.message()
+        StepRunner(world).execute(cmd)
+        slid = (np.linalg.inv(world.grasp.tcp_to_object) @ np.linalg.inv(g.tcp_in_object))[:2, 3]
+        assert np.linalg.norm(slid) < 0.001, (g.name, slid)
+        world.close()
+
+
+def test_a_mug_has_no_rim_grasp_over_its_handle():
+    assert "rim_0" not in {g.name for g in grasps_for("mug")}
+    assert {g.name for g in grasps_for("cup") if g.kind == "rim"} == {f"rim_{k}" for k in range(8)}
