@@ -120,3 +120,18 @@ def test_rim_grasps_hold_the_object_where_the_grasp_model_says(make_world, name)
 def test_a_mug_has_no_rim_grasp_over_its_handle():
     assert "rim_0" not in {g.name for g in grasps_for("mug")}
     assert {g.name for g in grasps_for("cup") if g.kind == "rim"} == {f"rim_{k}" for k in range(8)}
+
+
+def test_finger_pad_gap_is_the_collision_pads_inset_from_the_width_reading(make_world):
+    """Grasp.hold_width = contact + FINGER_PAD_GAP: at that reading the fingers' collision pads are
+    exactly the contact width apart."""
+    import pybullet as pb
+
+    from tamp.grasps import FINGER_PAD_GAP
+
+    world = make_world(sim_scene(["plate"], seed=2))
+    robot = world.robot
+    for width in (0.005, 0.02, 0.06):
+        world.set_robot(gripper=width)
+        pts = pb.getClosestPoints(robot.body, robot.body, 0.1, *robot.finger_links, physicsClientId=world.client)
+        assert min(p[8] for p in pts) == pytest.approx(width - FINGER_PAD_GAP, abs=1e-4)
