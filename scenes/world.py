@@ -127,6 +127,7 @@ class World:
             pb.changeDynamics(ob.body, -1, activationState=pb.ACTIVATION_STATE_ENABLE_SLEEPING, physicsClientId=c)
         self.static_names = {self.floor: "floor", self.table: "table", self.cabinet: "cabinet"}
         self.body_names = {**self.static_names, **{ob.body: oid for oid, ob in self.objects.items()}}
+        self.bodies = {name: body for body, name in self.body_names.items()}  # name -> body id
         self.grasp: Attachment | None = None
         self.time = 0.0
         self._stale: set[str] = set()  # motor groups whose targets lag a kinematic reset
@@ -245,9 +246,7 @@ class World:
 
         A direct closest-point query: Bullet computes no new contacts between two sleeping bodies."""
         self.collision_mode("physics")
-        ids = {name: body for body, name in self.body_names.items()}
-        ba, bb = ids[a], ids[b]
-        return bool(pb.getClosestPoints(ba, bb, distance, physicsClientId=self.client))
+        return bool(pb.getClosestPoints(self.bodies[a], self.bodies[b], distance, physicsClientId=self.client))
 
     # --- grasping ---------------------------------------------------------------------------
     def attach(self, object_id: str, riders: Iterable[str] | None = None) -> Attachment:

@@ -76,7 +76,7 @@ def world_checker(
         raise ValueError(f"group {group!r}: use 'arm' or 'base'")
     robot = world.robot
     joints = robot.arm_joints if group == "arm" else robot.base_joints
-    bodies = {name: body for body, name in world.body_names.items()}
+    bodies = dict(world.bodies)
     bodies["robot"] = robot.body
     pairs = []
     for a, b in allowed:

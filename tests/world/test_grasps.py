@@ -102,10 +102,11 @@ def test_rim_grasps_hold_the_object_where_the_grasp_model_says(make_world, name)
     """The fingers close on the wall's outer top edge and on its inner face at the fingertips'
     depth, so the object does not slide in the hand as they close (a plate slid 3.9 mm with the
     TCP at the wall top's centre and hit a large plate's well on the way down; a cup's rim between
-    its lid tabs is the wall alone, 5 mm off a wall-and-tab model). Every other rim grasp is checked."""
+    its lid tabs is the wall alone, 5 mm off a wall-and-tab model). Every other rim grasp of a dish
+    is checked, every one of a cup or mug (its tab and wall-only grasps alternate)."""
     from scenes.world_physics import settle
 
-    for g in [g for g in grasps_for(name) if g.kind == "rim"][::2 if name != "mug" else 1]:
+    for g in [g for g in grasps_for(name) if g.kind == "rim"][::1 if name in ("cup", "mug") else 2]:
         world = make_world(sim_scene([name], seed=2))
         settle(world, 0.3)
         oid = f"{name}_0"
