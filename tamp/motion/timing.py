@@ -110,6 +110,15 @@ def _sample(traj: Trajectory, n: int, dt: float) -> np.ndarray:
     return out
 
 
+def _smooth_ramp(n: int) -> np.ndarray:
+    """0 -> 1 over samples 1..n with zero slope and curvature at both ends (quintic smoothstep):
+    the ~1e-8 drift a segment's samples end with is spread without a kink at the segment's ends
+    (a linear ramp's kink is drift / (n dt^3) of finite-difference jerk: base drives broke their
+    5 m/s^3 limit by up to 0.2 % and fell back to stop timing, 18 s instead of ~8 s)."""
+    u = np.arange(1, n + 1) / n
+    return u**3 * (10.0 + u * (-15.0 + 6.0 * u))
+
+
 def _segment_profile(d: np.ndarray, limits: JointLimits, dt: float) -> Trajectory:
     """Rest-to-rest 1-DoF profile of s from 0 to 1 along displacement ``d``."""
     v, a, j = _segment_limits(d, limits)
@@ -129,7 +138,7 @@ def time_stop_at_waypoints(path: np.ndarray, limits: JointLimits, dt: float = DT
         prof = _segment_profile(d, limits, dt)
         n = _steps(prof, dt)
         s = _sample(prof, n, dt)[:, :, 0]  # (n, [s, ds, dds])
-        s[:, 0] += np.arange(1, n + 1) / n * (1.0 - s[-1, 0])  # end exactly at 1 without a step
+        s[:, 0] += _smooth_ramp(n) * (1.0 - s[-1, 0])  # end exactly at 1 without a step
         s[-1] = (1.0, 0.0, 0.0)
         qs.append(p0 + np.outer(s[:, 0], d))
         qs[-1][-1] = p1
@@ -194,8 +203,9 @@ def _blended_samples(pts: np.ndarray, vias: np.ndarray, limits: JointLimits, dt:
         samples = _sample(traj, n, dt)  # (n, 3, dof)
         # the samples end within ~1e-8 of the target: spread that error over the segment instead of
         # stepping onto the waypoint in the last sample (with _phase_starts: a 1e-8 m step is ~10 m/s^3
-        # of finite-difference jerk at 1 kHz, which sent 12 of 700 drives to stop timing, 18 s, not 6.5 s)
-        samples[:, 0] += np.outer(np.arange(1, n + 1) / n, pts[i + 1] - samples[-1, 0])
+        # of finite-difference jerk at 1 kHz, which sent 12 of 700 drives to stop timing, 18 s, not 6.5 s),
+        # smoothly (_smooth_ramp)
+        samples[:, 0] += np.outer(_smooth_ramp(n), pts[i + 1] - samples[-1, 0])
         samples[-1] = (pts[i + 1], vias[i + 1], np.zeros(dof))
         qs.append(samples[:, 0])
         dqs.append(samples[:, 1])

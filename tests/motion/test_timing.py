@@ -176,3 +176,20 @@ def test_blended_base_drives_stay_inside_the_limits_at_the_sample_grid():
         traj = time_blended(pts, lim)
         assert "breaks a limit" not in traj.note, traj.note
         assert first_violation(traj.q, traj.dq, traj.ddq, lim, traj.dt) is None
+
+
+def test_blended_many_waypoint_base_drives_keep_the_jerk_limit():
+    """Paths of many short segments (as RRT gives around the table): the drift correction at each
+    segment's end is smooth, so finite-difference jerk stays inside the limit (a linear ramp broke
+    the 5 m/s^3 limit by 0.03-0.2 % in 2 of these 40 paths, and such drives fell back to stop timing)."""
+    from robots.config import base_limits
+    from tamp.motion.limit_check import first_violation
+    from tamp.motion.timing import time_blended
+
+    lim = base_limits()
+    rng = np.random.default_rng(1)
+    for _ in range(40):
+        pts = np.cumsum(rng.uniform(-0.6, 0.6, (int(rng.integers(6, 16)), 3)), axis=0) + [0.0, -1.0, 1.5]
+        traj = time_blended(pts, lim)
+        assert "breaks a limit" not in traj.note, traj.note
+        assert first_violation(traj.q, traj.dq, traj.ddq, lim, traj.dt) is None
