@@ -18,7 +18,7 @@ import numpy as np
 from robots.limits import JointLimits
 from tamp.motion.carry_limits import CarryLimit, carry_timing
 from tamp.motion.cartesian import ForwardKinematics, InverseKinematics, cartesian_path
-from tamp.motion.planning import IsValid, PlannedPath, plan_base_path, plan_joint_path
+from tamp.motion.planning import IsValid, PlannedPath, Routes, plan_base_path, plan_joint_path
 from tamp.motion.timing import time_blended_or_stop, time_stop_at_waypoints
 from tamp.motion.trajectory import TimedTrajectory
 
@@ -124,16 +124,18 @@ def plan_timed_base_motion(
     resolution: float = 0.02,
     blended: bool = False,
     carry: CarryLimit | None = None,
+    routes: Routes | None = None,
 ) -> TimedMotion:
     """An SE(2) base motion, timed stopping at waypoints (turn, drive, turn stay exact) or, with
     ``blended``, through them (re-checked with ``is_valid`` and the limits, stopping as the fallback).
     With ``carry`` (a friction-held stack on board) it is blended and slowed until the held object's
     acceleration is within the stack's friction limit (:func:`tamp.motion.carry_limits.carry_timing`).
 
-    The path's yaw starts at ``start``'s and stays inside ``limits``' yaw bounds.
+    The path's yaw starts at ``start``'s and stays inside ``limits``' yaw bounds. ``routes``:
+    candidate paths tried before the sampling planner (:func:`tamp.motion.planning.plan_base_path`).
     """
     yaw_bounds = (float(limits.position_min[2]), float(limits.position_max[2]))
     return _planned_and_timed(
         "base", lambda: plan_base_path(start, goal, is_valid, bounds, planner=planner, time_limit=time_limit,
-                                       resolution=resolution, yaw_bounds=yaw_bounds),
+                                       resolution=resolution, yaw_bounds=yaw_bounds, routes=routes),
         limits, is_valid, blended, resolution, carry)

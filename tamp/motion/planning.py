@@ -128,6 +128,28 @@ def _in_bounds(q: np.ndarray, low: np.ndarray, high: np.ndarray) -> bool:
     return bool(np.all(q >= low) and np.all(q <= high))
 
 
+def _in_bounds_all(path: np.ndarray, low: np.ndarray, high: np.ndarray) -> bool:
+    return bool(np.all(path >= low) and np.all(path <= high))
+
+
+Routes = Callable[[np.ndarray, np.ndarray], Sequence[np.ndarray]]  # (start, goal) -> (K, 2) interior xy waypoints
+
+
+def _route_path(start: np.ndarray, goal: np.ndarray, xy: np.ndarray, difference=None) -> np.ndarray:
+    """An SE(2) path from ``start`` through the interior points ``xy`` to ``goal``, the yaw turning
+    evenly with the distance driven (the shorter turn with ``difference``, OMPL's SE(2))."""
+    pts = np.vstack([start[:2], xy.reshape(-1, 2), goal[:2]])
+    run = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
+    u = run / run[-1] if run[-1] > 0 else np.linspace(0.0, 1.0, len(pts))
+    turn = (difference(start, goal) if difference is not None else goal - start)[2]
+    yaw = start[2] + u * turn
+    if difference is not None:
+        yaw = np.array([wrap_angle(y) for y in yaw])
+    path = np.column_stack([pts, yaw])
+    path[0], path[-1] = start, goal
+    return path
+
+
 START_SLACK = 1e-3  # rad (or m): how far past a bound a measured start may read and still be planned from
 
 
@@ -213,6 +235,7 @@ def _plan(
     resolution: float,
     simplify: str,
     difference=None,
+    routes: Routes | None = None,
 ) -> PlannedPath:
     if simplify not in SIMPLIFY_MODES:
         raise ValueError(f"simplify {simplify!r}: use one of {', '.join(SIMPLIFY_MODES)}")
@@ -235,6 +258,12 @@ def _plan(
         line = np.stack([start, g])
         if first_invalid_on_path(line, check, resolution, difference) is None:
             return PlannedPath(line, PlanStats("straight_line", True, checks=check.calls, goal_index=k))
+    for k, g in valid_goals if routes is not None else ():  # then the caller's routes, densely checked
+        for xy in routes(start, g):
+            path = _route_path(start, g, np.asarray(xy, dtype=float), difference)
+            if _in_bounds_all(path, space.low, space.high) and first_invalid_on_path(path, check, resolution,
+                                                                                      difference) is None:
+                return PlannedPath(path, PlanStats("route", False, checks=check.calls, goal_index=k))
     last_error = ""
     for k, g in valid_goals:
         try:
@@ -359,6 +388,7 @@ def plan_base_path(
     attempts: int = 3,
     simplify: str = "fast",
     yaw_bounds: tuple[float, float] | None = None,
+    routes: Routes | None = None,
 ) -> PlannedPath:
     """A collision-free SE(2) base path (x, y, yaw) with the same pipeline as the arm.
 
@@ -368,6 +398,8 @@ def plan_base_path(
     turns). With ``yaw_bounds`` (the base yaw joint's limits) yaw is planned as a bounded joint:
     every waypoint lies inside the limits, and the goal is the equivalent yaw inside them with the
     shortest turn that is reachable (the long way round only when the short one would pass a limit).
+    ``routes``: candidate paths (interior xy points for a start and a goal) tried, densely checked,
+    after the straight line and before the sampling planner.
     """
     if seed is not None:
         seed_planners(seed)
@@ -375,14 +407,14 @@ def plan_base_path(
     q0 = np.asarray(start, dtype=float)
     if yaw_bounds is not None:
         return _plan_bounded_yaw(q0, goal, is_valid, (x0, x1, y0, y1), yaw_bounds, planner, time_limit,
-                                 attempts, resolution, simplify)
+                                 attempts, resolution, simplify, routes)
     low, high = np.array([x0, y0, -math.inf]), np.array([x1, y1, math.inf])
     space = _Space(3, low, high, "se2")
     planning_start, goals = q0.copy(), _goal_list(goal, 3)
     for q in (planning_start, *goals):
         q[2] = wrap_angle(q[2])  # OMPL's SE(2) yaw lives in [-pi, pi]
     result = _plan(space, planning_start, goals, is_valid, planner, time_limit, attempts,
-                   resolution, simplify, _se2_difference)
+                   resolution, simplify, _se2_difference, routes)
     path = _unwrap_yaw(result.waypoints)
     path[:, 2] += q0[2] - planning_start[2]  # whole turns: the same poses, continuous from the real start
     path[0] = q0
@@ -393,7 +425,7 @@ YAW_LIMIT_SLACK = 1e-6  # rad: float rounding at a yaw limit (a drive to 2 pi le
 
 
 def _plan_bounded_yaw(q0, goal, is_valid, xy, yaw_bounds, planner, time_limit, attempts, resolution,
-                      simplify) -> PlannedPath:
+                      simplify, routes=None) -> PlannedPath:
     """(x, y, yaw) planning with yaw a bounded joint: the goal's equivalent yaws inside the bounds are
     the goals, the shortest turn first, so the path is continuous from the real start and never
     passes the joint's limits."""
@@ -412,5 +444,5 @@ def _plan_bounded_yaw(q0, goal, is_valid, xy, yaw_bounds, planner, time_limit, a
         raise InvalidGoalError(f"no equivalent of the goal yaw lies inside the base yaw limits [{lo}, {hi}]")
     x0, x1, y0, y1 = xy
     space = _Space(3, np.array([x0, y0, lo]), np.array([x1, y1, hi]), "joint")
-    result = _plan(space, q0, goals, is_valid, planner, time_limit, attempts, resolution, simplify)
+    result = _plan(space, q0, goals, is_valid, planner, time_limit, attempts, resolution, simplify, routes=routes)
     return PlannedPath(result.waypoints, result.stats)

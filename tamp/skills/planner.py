@@ -18,6 +18,7 @@ from tamp.motion.pipeline import (
 from tamp.motion.planning import PlanningFailure
 from tamp.motion.world_kinematics import WorldKinematics
 from tamp.skills.command import KINEMATIC, PHYSICS, Motion
+from tamp.skills.routes import table_routes
 
 BASE_MARGIN = 1.0  # m of free floor around the table and cabinet for base planning
 
@@ -42,6 +43,7 @@ class MotionPlanner:
         self.limits, self.base_limits = world.config.arm, world.config.base  # the world's robot config
         self.friction_limited = True  # carrying drives keep the stack within its friction limit
         self.kinematics = WorldKinematics(world)
+        self.routes = table_routes(world)  # drives round the table (tamp.skills.routes)
         t, c = world.layout.table, world.layout.cabinet
         x_lo = min(t.center[0] - t.size[0] / 2, c.center[0] - c.size[0] / 2) - BASE_MARGIN
         x_hi = max(t.center[0] + t.size[0] / 2, c.center[0] + c.size[0] / 2) + BASE_MARGIN
@@ -127,7 +129,8 @@ class MotionPlanner:
 
     def drive(self, goal: np.ndarray, is_valid, label: str, mode: str = KINEMATIC,
               phase: str = "main") -> Motion | None:
-        """SE(2) base motion to ``goal`` with the arm as it is (None if already there).
+        """SE(2) base motion to ``goal`` with the arm as it is (None if already there): the straight
+        line, else round the table on a ring (tamp.skills.routes), else the sampling planner.
 
         Blended timing (stop timing where the blend fails its checks or ruckig refuses it). Physics drives carry
         friction-held riders: their blend is slowed until the held object's acceleration, turns
@@ -144,6 +147,6 @@ class MotionPlanner:
 
         carry = carry_limit_of(self.world) if mode == PHYSICS and self.friction_limited else None
         m = plan_timed_base_motion(start, goal, is_valid, self.base_limits, self.base_bounds, self.planner,
-                                   self.time_limit, blended=True, carry=carry)
+                                   self.time_limit, blended=True, carry=carry, routes=self.routes)
         self.world.set_robot(base=m.trajectory.q[-1])
         return Motion("base", "base", m, label, mode, phase)

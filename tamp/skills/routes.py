@@ -1,0 +1,80 @@
+"""Drives round the table along a ring of straight lines outside its edges, corners cut.
+
+The sampling planner's paths round the table kept 6-12 waypoints hugging its corners, and their
+timing slowed at every one: 4-21 s for drives a ring round the table covers in about half of
+that (generated scene n15 H5 seed 9806). A ring route is one candidate path per ring offset, tried
+(densely checked) after the straight line and before the sampling planner
+(:func:`tamp.motion.planning.plan_base_path`'s ``routes``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+RING_OFFSETS = (0.7, 0.85, 1.0)  # m from the table's edges to the base's centre on the ring
+CORNER_CUT = 0.3  # m each corner of the ring is cut back along both of its edges
+
+
+def ring(center, half_size, offset: float, cut: float = CORNER_CUT) -> np.ndarray:
+    """The ring's vertices (counter-clockwise, from the -x, -y corner's cut): a rectangle ``offset``
+    outside the table's edges with each corner cut ``cut`` back along both edges."""
+    hx, hy = float(half_size[0]) + offset, float(half_size[1]) + offset
+    cut = min(cut, hx, hy)
+    corners = np.array([[-hx, -hy], [hx, -hy], [hx, hy], [-hx, hy]])
+    out = []
+    for k, c in enumerate(corners):
+        before, after = corners[k - 1], corners[(k + 1) % 4]
+        out += [c + cut * (before - c) / np.linalg.norm(before - c), c + cut * (after - c) / np.linalg.norm(after - c)]
+    return np.asarray(out) + np.asarray(center, dtype=float)[:2]
+
+
+def _project(poly: np.ndarray, xy: np.ndarray) -> tuple[np.ndarray, float]:
+    """The nearest point of the closed polygon ``poly`` to ``xy`` and its distance along the polygon from vertex 0."""
+    best, best_d, best_t, run = None, np.inf, 0.0, 0.0
+    for a, b in zip(poly, np.roll(poly, -1, axis=0), strict=True):
+        d = b - a
+        length = float(np.linalg.norm(d))
+        s = float(np.clip((xy - a) @ d / (length * length), 0.0, 1.0)) if length > 0 else 0.0
+        p = a + s * d
+        dist = float(np.linalg.norm(xy - p))
+        if dist < best_d:
+            best, best_d, best_t = p, dist, run + s * length
+        run += length
+    return best, best_t
+
+
+def ring_route(start_xy, goal_xy, center, half_size, offset: float, cut: float = CORNER_CUT,
+               straight_out: bool = True) -> np.ndarray:
+    """Interior xy points of a drive from ``start_xy`` to ``goal_xy`` round the ring: out to the
+    ring (straight out to its nearest point, or with ``straight_out`` off diagonally to the first
+    ring vertex on the way), along it the shorter way, in to the goal (likewise)."""
+    poly = ring(center, half_size, offset, cut)
+    lengths = np.linalg.norm(np.roll(poly, -1, axis=0) - poly, axis=1)
+    at = np.concatenate([[0.0], np.cumsum(lengths)[:-1]])  # each vertex's distance along the ring
+    total = float(lengths.sum())
+    (p0, t0), (p1, t1) = _project(poly, np.asarray(start_xy, float)), _project(poly, np.asarray(goal_xy, float))
+    forward = (t1 - t0) % total
+    if forward <= total / 2:
+        between = sorted((k for k in range(len(poly)) if 0 < (at[k] - t0) % total < forward),
+                         key=lambda k: (at[k] - t0) % total)
+    else:
+        backward = total - forward
+        between = sorted((k for k in range(len(poly)) if 0 < (t0 - at[k]) % total < backward),
+                         key=lambda k: (t0 - at[k]) % total)
+    inner = [poly[k] for k in between]
+    if not straight_out and inner:
+        return np.vstack(inner)
+    return np.vstack([p0, *inner, p1])
+
+
+def table_routes(world):
+    """``routes(start, goal)`` for base planning on ``world``: ring routes per :data:`RING_OFFSETS`,
+    first cutting diagonally onto and off the ring (fewer corners), then straight out and in."""
+    t = world.layout.table
+    half = (t.size[0] / 2, t.size[1] / 2)
+
+    def routes(start: np.ndarray, goal: np.ndarray) -> list[np.ndarray]:
+        return [ring_route(start[:2], goal[:2], t.center, half, off, straight_out=out)
+                for out in (False, True) for off in RING_OFFSETS]
+
+    return routes
