@@ -125,6 +125,7 @@ def plan_timed_base_motion(
     blended: bool = False,
     carry: CarryLimit | None = None,
     routes: Routes | None = None,
+    attempts: int = 3,
 ) -> TimedMotion:
     """An SE(2) base motion, timed stopping at waypoints (turn, drive, turn stay exact) or, with
     ``blended``, through them (re-checked with ``is_valid`` and the limits, stopping as the fallback).
@@ -132,10 +133,12 @@ def plan_timed_base_motion(
     acceleration is within the stack's friction limit (:func:`tamp.motion.carry_limits.carry_timing`).
 
     The path's yaw starts at ``start``'s and stays inside ``limits``' yaw bounds. ``routes``:
-    candidate paths tried before the sampling planner (:func:`tamp.motion.planning.plan_base_path`).
+    candidate paths tried before the sampling planner (:func:`tamp.motion.planning.plan_base_path`);
+    ``attempts`` = 0: no sampling planner (the straight line and the routes only).
     """
     yaw_bounds = (float(limits.position_min[2]), float(limits.position_max[2]))
     return _planned_and_timed(
         "base", lambda: plan_base_path(start, goal, is_valid, bounds, planner=planner, time_limit=time_limit,
-                                       resolution=resolution, yaw_bounds=yaw_bounds, routes=routes),
+                                       resolution=resolution, yaw_bounds=yaw_bounds, routes=routes,
+                                       attempts=attempts),
         limits, is_valid, blended, resolution, carry)

@@ -264,6 +264,9 @@ def _plan(
             if _in_bounds_all(path, space.low, space.high) and first_invalid_on_path(path, check, resolution,
                                                                                       difference) is None:
                 return PlannedPath(path, PlanStats("route", False, checks=check.calls, goal_index=k))
+    if attempts <= 0:
+        raise NoPathError("neither the straight line nor a route is free (no sampling planner asked for)",
+                          0, check.calls)
     last_error = ""
     for k, g in valid_goals:
         try:

@@ -2,8 +2,8 @@
 
 Backtracks over base poses x grasps (tamp.skills.candidates, tamp.grasps.grasps_for): a candidate
 is cheap-filtered by IK (pre-grasp, grasp, not on a joint limit, lift) and then planned whole
-inside ``World.saved()``: tuck and drive (only when the base must move: otherwise the arm goes
-straight from where the last place left it), open, transit to the pre-grasp, approach, close,
+inside ``World.saved()``: drive (only when the base must move; with the arm as the last place left
+it when that drive is free, else tucked first; without a drive the arm goes straight from there), open, transit to the pre-grasp, approach, close,
 attach, lift. With ``then`` (a callable planning the next command from the lifted state, e.g. the place
 that follows), the candidate counts only if that command is feasible too, so a pick never starts
 when its object cannot then be put where the plan wants it; ``then`` runs first (from the lifted
@@ -120,24 +120,36 @@ def _look_ahead(world, mp: MotionPlanner, oid: str, riders, support: str, base, 
         return then()
 
 
+def _drive_to(world, mp: MotionPlanner, base, oid: str) -> list:
+    """The drive to ``base``: with the arm where the last place left it when the straight line or a
+    route round the table is free with it out (no tuck home and back out again), else tucked first."""
+    arm = world.robot.arm_q()
+    if np.abs(arm - world.config.home).max() > 1e-6:
+        try:
+            m = mp.drive(base, mp.checker("base"), f"drive to {oid} (arm out)", sample=False)
+            return [m] if m is not None else []
+        except PlanningFailure:
+            world.set_robot(arm=arm)
+    steps = list(tuck(world, mp, f"tuck before driving to {oid}"))
+    m = mp.drive(base, mp.checker("base"), f"drive to {oid}")
+    return steps + ([m] if m is not None else [])
+
+
 def _plan(world, mp: MotionPlanner, oid: str, riders, support: str, base, g, q_pre, tcp, why: Counter):
     """The whole pick from the current state, or None (the reason counted in ``why``)."""
-    stage = "tuck"
+    stage = "drive"
     stays = same_base(base, world.robot.base_pose())
     try:  # the arm stays out (where the last place left it) when the base need not move
-        steps = [] if stays else list(tuck(world, mp, f"tuck before driving to {oid}"))
-        stage = "drive"
-        m = mp.drive(base, mp.checker("base"), f"drive to {oid}")
-        steps += [m] if m is not None else []
+        steps = [] if stays else _drive_to(world, mp, base, oid)
         world.set_robot(gripper=g.width)
         steps.append(Open(g.width, f"open for {g.name}"))
         stage = "transit"
         try:
             steps.append(mp.arm_to(q_pre, mp.checker(), "transit", f"pre-grasp {oid} ({g.name})"))
         except PlanningFailure:
-            if not stays or np.abs(world.robot.arm_q() - world.config.home).max() <= 1e-6:
+            if np.abs(world.robot.arm_q() - world.config.home).max() <= 1e-6:
                 raise
-            # no way found from where the last place left the arm: by way of home, as after a drive
+            # no way found from where the last place (or an arm-out drive) left the arm: by way of home
             steps += tuck(world, mp, f"tuck before the pre-grasp of {oid}")
             steps.append(mp.arm_to(q_pre, mp.checker(), "transit", f"pre-grasp {oid} ({g.name})"))
         stage = "approach"

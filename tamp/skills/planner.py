@@ -128,9 +128,9 @@ class MotionPlanner:
         return replace(m, trajectory=traj, limits=None if used is self.limits else used)
 
     def drive(self, goal: np.ndarray, is_valid, label: str, mode: str = KINEMATIC,
-              phase: str = "main") -> Motion | None:
+              phase: str = "main", sample: bool = True) -> Motion | None:
         """SE(2) base motion to ``goal`` with the arm as it is (None if already there): the straight
-        line, else round the table on a ring (tamp.skills.routes), else the sampling planner.
+        line, else round the table on a ring (tamp.skills.routes), else (``sample``) the sampling planner.
 
         Blended timing (stop timing where the blend fails its checks or ruckig refuses it). Physics drives carry
         friction-held riders: their blend is slowed until the held object's acceleration, turns
@@ -147,6 +147,7 @@ class MotionPlanner:
 
         carry = carry_limit_of(self.world) if mode == PHYSICS and self.friction_limited else None
         m = plan_timed_base_motion(start, goal, is_valid, self.base_limits, self.base_bounds, self.planner,
-                                   self.time_limit, blended=True, carry=carry, routes=self.routes)
+                                   self.time_limit, blended=True, carry=carry, routes=self.routes,
+                                   attempts=3 if sample else 0)
         self.world.set_robot(base=m.trajectory.q[-1])
         return Motion("base", "base", m, label, mode, phase)

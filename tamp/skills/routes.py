@@ -4,7 +4,7 @@ The sampling planner's paths round the table kept 6-12 waypoints hugging its cor
 timing slowed at every one: 4-21 s for drives a ring round the table covers in about half of
 that (generated scene n15 H5 seed 9806). A ring route is one candidate path per ring offset, tried
 (densely checked) after the straight line and before the sampling planner
-(:func:`tamp.motion.planning.plan_base_path`'s ``routes``).
+(:func:`tamp.motion.planning.plan_base_path`'s ``routes``), for drives between two sides of the table.
 """
 
 from __future__ import annotations
@@ -67,13 +67,29 @@ def ring_route(start_xy, goal_xy, center, half_size, offset: float, cut: float =
     return np.vstack([p0, *inner, p1])
 
 
+NEAR = max(RING_OFFSETS)  # m from the table's edges within which a base counts as standing at the table
+
+
+def _off_table(world, xy) -> float:
+    """How far ``xy`` lies outside the table's top (0 over it)."""
+    t = world.layout.table
+    d = np.abs(np.asarray(xy, float)[:2] - np.asarray(t.center, float)[:2]) - np.asarray(t.size, float) / 2
+    return float(np.linalg.norm(np.maximum(d, 0.0)))
+
+
 def table_routes(world):
-    """``routes(start, goal)`` for base planning on ``world``: ring routes per :data:`RING_OFFSETS`,
-    first cutting diagonally onto and off the ring (fewer corners), then straight out and in."""
+    """``routes(start, goal)`` for base planning on ``world``: between two poses at the table on
+    different sides of it, ring routes per :data:`RING_OFFSETS`, first cutting diagonally onto and
+    off the ring (fewer corners), then straight out and in; none otherwise (a drive to the cabinet
+    keeps the sampling planner's path: the ring's way out to the cabinet was 4-9 s longer)."""
+    from tamp.skills.candidates import side_of
+
     t = world.layout.table
     half = (t.size[0] / 2, t.size[1] / 2)
 
     def routes(start: np.ndarray, goal: np.ndarray) -> list[np.ndarray]:
+        if max(_off_table(world, start), _off_table(world, goal)) > NEAR or side_of(world, start) == side_of(world, goal):
+            return []
         return [ring_route(start[:2], goal[:2], t.center, half, off, straight_out=out)
                 for out in (False, True) for off in RING_OFFSETS]
 

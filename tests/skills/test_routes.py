@@ -78,4 +78,4 @@ def test_base_planning_drives_round_a_table_on_the_route():
     blocked = lambda q: free(q) and not (abs(q[0] - CENTER[0] - hx - 0.7) < 0.3 and abs(q[1] - CENTER[1]) < 0.3)  # noqa: E731
     fallback = plan_base_path(start, goal, blocked, bounds, yaw_bounds=(-2 * np.pi, 2 * np.pi), routes=routes)
     assert fallback.stats.planner != "route"
-    assert first_invalid_on_path(fallback.waypoints, blocked, 0.005) is None
+    assert first_invalid_on_path(fallback.waypoints, blocked, 0.02) is None  # at the planning resolution

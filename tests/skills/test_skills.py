@@ -198,6 +198,48 @@ def test_a_pick_from_where_the_arm_was_left_goes_by_way_of_home_when_the_direct_
     assert labels[0].startswith("tuck before the pre-grasp of cup_0") and labels[1].startswith("pre-grasp cup_0")
 
 
+def test_a_pick_that_drives_keeps_the_arm_out_when_that_drive_is_free_else_tucks_first(far_world, monkeypatch):
+    """After a place on the table the arm stays out; a pick that must drive drives with it out
+    when the straight line (or a route round the table) is free with it there, and tucks first
+    (then drives, sampling if need be) when it is not."""
+    import numpy as np
+
+    from tamp.motion.planning import NoPathError
+    from tamp.skills.planner import MotionPlanner as Planner
+
+    world = far_world
+    mp = MotionPlanner(world)
+    home = world.config.home
+    start = world.robot.base_pose()
+    elsewhere = start + np.array([0.25, 0.0, 0.0])  # along the table's edge
+    out_there = np.array(home, dtype=float)
+    out_there[3] += 0.4  # the elbow opened, as after a retreat
+    with world.saved():
+        world.set_robot(arm=out_there)
+        assert mp.checker("base")(elsewhere)  # (the checker leaves the base there)
+        world.set_robot(base=start)
+        cmd = pick(world, mp, "cup_0", bases=[elsewhere])
+    assert cmd, cmd.message()
+    motions = [s for s in cmd.steps if hasattr(s, "motion")]
+    assert motions[0].group == "base" and motions[0].label == "drive to cup_0 (arm out)"
+    np.testing.assert_allclose(motions[0].motion.trajectory.q[0], start)
+
+    real = Planner.drive
+
+    def no_arm_out_drive(self, goal, is_valid, label, *args, sample=True, **kwargs):
+        if not sample:
+            raise NoPathError("blocked with the arm out (test)", 1, 0)
+        return real(self, goal, is_valid, label, *args, sample=sample, **kwargs)
+
+    monkeypatch.setattr(Planner, "drive", no_arm_out_drive)
+    with world.saved():
+        world.set_robot(arm=out_there)
+        cmd = pick(world, mp, "cup_0", bases=[elsewhere])
+    assert cmd, cmd.message()
+    labels = [s.label for s in cmd.steps if hasattr(s, "motion")]
+    assert labels[0] == "tuck before driving to cup_0" and labels[1] == "drive to cup_0"
+
+
 def test_an_object_at_the_table_edge_is_picked_from_a_pose_stepped_back():
     """A lid 76 mm from the table's back edge stands 23 cm from the arm's mount at that edge, too
     close to reach down to; the pick stands back from the edge instead (n15 H5 seed 9712)."""
