@@ -28,7 +28,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from robots.limits import JointLimits
-from tamp.motion.timing import IsValid, time_blended_or_stop, time_stop_at_waypoints
+from tamp.motion.timing import (
+    IsValid,
+    first_invalid_sample,
+    time_blended_or_stop,
+    time_stop_at_waypoints,
+)
 from tamp.motion.trajectory import BLENDED, DT, TimedTrajectory
 
 G = 9.81  # m/s^2
@@ -130,16 +135,20 @@ def _within(timer, limits: JointLimits, carry: CarryLimit, scaler
 
 def carry_timing(path: np.ndarray, limits: JointLimits, carry: CarryLimit, is_valid: IsValid | None = None,
                  resolution: float = 0.02, dt: float = DT) -> tuple[TimedTrajectory, JointLimits]:
-    """The fastest of blended timing (:func:`tamp.motion.timing.time_blended`, with its re-checks and
-    stop fallback) and stop-at-waypoint timing, each slowed (the turning only, the accelerations
+    """The fastest of blended timing (:func:`tamp.motion.timing.time_blended`, with its limit checks
+    and stop fallback) and stop-at-waypoint timing, each slowed (the turning only, the accelerations
     only, or all axes in time) until the held point's peak acceleration is within ``carry``; and
     the slowed limits it was timed within (what an export records, so a re-timing starts from them).
-    Stop timing slowed in time always gets there."""
+    Stop timing slowed in time always gets there.
+
+    The slowing is searched on the limits alone; ``is_valid`` re-checks only the blends chosen,
+    fastest first (a blend that collides gives way to the next option; stop timing stays on the
+    checked path). Re-checking every trial blend was 5 of a 15-object run's 55 CPU seconds."""
     def blend(lim):
-        traj = time_blended_or_stop(path, lim, is_valid, resolution, dt)
+        traj = time_blended_or_stop(path, lim, None, resolution, dt)
         if traj.fell_back and "breaks a limit" in traj.note:  # often by a rounding hair at this scale:
             lim = lim.scaled(0.998)
-            traj = time_blended_or_stop(path, lim, is_valid, resolution, dt)
+            traj = time_blended_or_stop(path, lim, None, resolution, dt)
         return traj, lim
 
     def stop(lim):
@@ -147,13 +156,23 @@ def carry_timing(path: np.ndarray, limits: JointLimits, carry: CarryLimit, is_va
 
     tries = [(blend, _yaw_scaled), (blend, _acceleration_scaled), (blend, _uniform_scaled),
              (stop, _acceleration_scaled), (stop, _uniform_scaled)]
-    options = [o for o in (_within(t, limits, carry, sc) for t, sc in tries) if o is not None]
-    if not options:  # pragma: no cover - stop timing slowed uniformly scales its accelerations exactly
+    options = sorted((o for o in (_within(t, limits, carry, sc) for t, sc in tries) if o is not None),
+                     key=lambda o: o[0].samples)
+    collided = ""
+    for option in options:
+        traj = option[0]
+        if traj.timing == BLENDED and is_valid is not None:
+            k = first_invalid_sample(traj.q, is_valid, resolution)
+            if k is not None:
+                collided = collided or f"blend collides at t={k * traj.dt:.3f} s"
+                continue
+        break
+    else:  # pragma: no cover - the stop options are always there, and stop timing is not re-checked
         raise RuntimeError(f"no base timing keeps the held point within {carry.max_acceleration} m/s^2")
-    traj, scale, peak, used = min(options, key=lambda o: o[0].samples)
+    traj, scale, peak, used = option
     note = f"carry: held point peak {peak:.2f} m/s^2 (limit {carry.max_acceleration:.2f}), speed scale {scale:.3f}"
     return TimedTrajectory(traj.q, traj.dq, traj.ddq, traj.dt, traj.timing,
-                           "; ".join(x for x in (traj.note, note) if x), traj.waypoints, BLENDED), used
+                           "; ".join(x for x in (collided, traj.note, note) if x), traj.waypoints, BLENDED), used
 
 
 def carry_limit_of(world) -> CarryLimit | None:

@@ -213,7 +213,7 @@ def _blended_samples(pts: np.ndarray, vias: np.ndarray, limits: JointLimits, dt:
     return (np.concatenate(qs), np.concatenate(dqs), np.concatenate(ddqs)), ""
 
 
-def _first_invalid(q: np.ndarray, is_valid: IsValid, resolution: float) -> int | None:
+def first_invalid_sample(q: np.ndarray, is_valid: IsValid, resolution: float) -> int | None:
     """Index of the first invalid sample, checking samples no more than ``resolution`` apart (L2)."""
     if not is_valid(q[0]):
         return 0
@@ -257,7 +257,7 @@ def time_blended(
             reason = f"blend breaks a limit: {bad.message(dt)}"
         elif len(q) >= safe.samples:
             reason = f"blend is not faster ({(len(q) - 1) * dt:.3f} s vs {safe.duration:.3f} s)"
-        elif is_valid is not None and (k := _first_invalid(q, is_valid, resolution)) is not None:
+        elif is_valid is not None and (k := first_invalid_sample(q, is_valid, resolution)) is not None:
             reason = f"blend collides at t={k * dt:.3f} s"
         else:
             return TimedTrajectory(q, dq, ddq, dt, BLENDED, "", pts, BLENDED)

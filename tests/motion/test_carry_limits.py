@@ -99,6 +99,42 @@ def test_a_generous_limit_leaves_the_blend_as_it_is():
     np.testing.assert_array_equal(tr.q, plain.q)
 
 
+def test_carry_timing_rechecks_only_the_chosen_blends_and_never_returns_one_that_collides():
+    """The speed-scale search runs on the limits alone: with a free world, one re-check pass of the
+    chosen blend (re-checking every trial blend was 11 passes here). With an obstacle inside the
+    corners the blends cut (off the waypoints' straight segments), the timing returned is
+    collision-free at every sample and says that the blend collided."""
+    from tamp.motion.timing import first_invalid_sample, time_stop_at_waypoints
+
+    lim = base_limits()
+    carry = CarryLimit(OFFSET, 1.2)
+    stop = time_stop_at_waypoints(PATH, lim)
+    calls = []
+
+    def counted(q):
+        calls.append(1)
+        return True
+
+    first_invalid_sample(stop.q, counted, 0.01)
+    one_pass = len(calls)  # the checks of one trajectory at this resolution (about its length / 0.01)
+    calls.clear()
+    fast, _ = carry_timing(PATH, lim, carry, is_valid=counted, resolution=0.01)
+    assert len(calls) <= 1.5 * one_pass
+
+    cut = np.abs(fast.q[:, :2][:, None, :] - stop.q[None, :, :2]).sum(axis=2).min(axis=1)
+    k = int(np.argmax(cut))  # where the chosen blend strays farthest from the waypoints' segments
+    assert cut[k] > 0.01
+    centre = fast.q[k, :2]
+
+    def free(q):
+        return bool(np.linalg.norm(q[:2] - centre) > 0.5 * cut[k])
+
+    tr, _ = carry_timing(PATH, lim, carry, is_valid=free, resolution=0.01)
+    assert "blend collides" in tr.note
+    assert all(free(q) for q in tr.q)
+    assert held_point_acceleration(tr, OFFSET).max() <= carry.max_acceleration * 1.001
+
+
 # --- arm motions with riders: the held object's friction demand ------------------------------
 def _held_poses(tilt_gain: float = 0.0):
     """A held object 0.8 m out along joint 1's lever (turning joint 1 swings it, joint 3 lowers
