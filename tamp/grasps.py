@@ -114,13 +114,18 @@ def _rim_grasps(category: str, radius_outer: float, radius_inner: float, height:
     return out
 
 
+def wall_slope(top_radius: float, bottom_radius: float, height: float) -> float:
+    """How far a conical wall runs in per metre of depth (m/m): top radius less bottom radius over height."""
+    return (top_radius - bottom_radius) / height
+
+
 def _cup_rim_grasps(category: str, f: dict, depth: float = 0.012, handle: bool = False) -> list[Grasp]:
     """Top-down grasps on a cup's rim: over one of the four lid tabs (every quarter turn) the fingers
     hold tab and wall, from the tabs' inner radius out; between the tabs the wall alone (its
     thickness and its taper over the fingertips' depth); a mug has none over its handle (the outer
     finger closed on the handle's top bar, 38 mm wide, and between the tabs a wall-and-tab model
     was off by 5 mm)."""
-    slope = (f["radius"] - f["bottom_radius"]) / f["height"]
+    slope = wall_slope(f["radius"], f["bottom_radius"], f["height"])
     tabs = _rim_grasps(category, f["radius"], LIP_INNER_RADIUS, f["height"], depth, stack=False)
     wall = _rim_grasps(category, f["radius"], f["radius"] - f["wall"], f["height"], depth, stack=False, slope=slope)
     return [tabs[k] if (4 * k) % RIM_ANGLES == 0 else wall[k] for k in range(RIM_ANGLES) if not (handle and k == 0)]
@@ -187,7 +192,7 @@ def grasps_for(category: str) -> list[Grasp]:
     if cat.shape in ("disc", "bowl", "pot"):
         wall_h = f["wall"] * math.hypot(f["radius"] - f["floor_radius"], f["height"]) / f["height"]
         depth = min(0.012, 0.4 * f["height"])
-        slope = (f["radius"] - f["floor_radius"]) / f["height"]
+        slope = wall_slope(f["radius"], f["floor_radius"], f["height"])
         return [*_rim_grasps(category, f["radius"], f["radius"] - wall_h, f["height"], depth, slope=slope),
                 *_chord_grasps(category, f["radius"], f["height"])]
     if category == "tray":

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Iterable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import pybullet as pb
@@ -44,6 +44,8 @@ class Attachment:
     link: int
     offset: np.ndarray
     touching_links: frozenset[int] = frozenset()  # robot links it may touch (the gripper)
+    # ``offset`` as (position, quaternion), derived once: placing held bodies composes it per query
+    offset_pose: tuple[tuple[float, float, float], tuple[float, float, float, float]] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "offset_pose", matrix_to_pose(np.asarray(self.offset, dtype=float)))
