@@ -133,24 +133,8 @@ def _plan(world, mp: MotionPlanner, oid: str, support: str, base, q_pre, tcp, op
     (physics) the transfer keeps ``above_gap`` from other objects and the lowering line
     :data:`LOWER_CLEARANCE`."""
     stage = "drive"
-    arm0 = world.robot.arm_q()
     try:
-        try:
-            m = mp.drive(base, mp.checker("base", held_clearance=CARRY_CLEARANCE), f"carry {oid} {_to(support)}", mode, CARRY)
-            steps = [m] if m is not None else []
-        except PlanningFailure:
-            # around the table the lifted arm would sweep over the objects: tuck it (the object held
-            # by the fixed constraint) and drive again; the transfer then starts from home. Not with
-            # friction-held riders: a blended tuck slides them (12 mm seen)
-            if mode == PHYSICS:
-                raise
-            world.set_robot(arm=arm0)
-            stage = "tuck"
-            steps = list(tuck(world, mp, f"tuck {oid} before carrying it", mode, CARRY))
-            stage = "drive"
-            m = mp.drive(base, mp.checker("base", held_clearance=CARRY_CLEARANCE),
-                         f"carry {oid} {_to(support)} (arm tucked)", mode, CARRY)
-            steps += [m] if m is not None else []
+        steps = _carry_drive(world, mp, oid, support, base, mode)
         # in physics the loaded arm strays from the planned path by millimetres (more at a tray's
         # corners): keep the pose above's clearance on the transfer (the drives' 15 mm in the cabinet,
         # 8 mm on the table) and the placing's on the way down
@@ -177,6 +161,36 @@ def _plan(world, mp: MotionPlanner, oid: str, support: str, base, q_pre, tcp, op
         why[f"{stage}: {exc.reason}"] += 1
         return None
     return steps
+
+
+def _carry_drive(world, mp: MotionPlanner, oid: str, support: str, base, mode: str) -> list:
+    """The carry to ``base``: the straight line or a route round the table with the arm as it is,
+    else (the object held by the fixed constraint) the same with the arm tucked, else sampled paths
+    in that order; raises PlanningFailure. A lifted arm sweeps over the table's objects, and the
+    sampling planner's way round them wound: carries of 0.4-1.3 m took 6-13 s (generated scenes
+    n15 H5 seeds 9824, 9830, 9848), where a tuck, the straight drive and the transfer out take a
+    few. Friction-held riders (physics) keep the arm as it is: a blended tuck slides them (12 mm seen)."""
+    arm0 = world.robot.arm_q()
+    label = f"carry {oid} {_to(support)}"
+    failure = None
+    for sample in ((True,) if mode == PHYSICS else (False, True)):
+        try:
+            m = mp.drive(base, mp.checker("base", held_clearance=CARRY_CLEARANCE), label, mode, CARRY, sample=sample)
+            return [m] if m is not None else []
+        except PlanningFailure as exc:
+            world.set_robot(arm=arm0)
+            failure = exc
+        if mode == PHYSICS:
+            break
+        try:
+            steps = list(tuck(world, mp, f"tuck {oid} before carrying it", mode, CARRY))
+            m = mp.drive(base, mp.checker("base", held_clearance=CARRY_CLEARANCE), f"{label} (arm tucked)", mode,
+                         CARRY, sample=sample)
+            return steps + ([m] if m is not None else [])
+        except PlanningFailure as exc:
+            world.set_robot(arm=arm0)
+            failure = exc
+    raise failure
 
 
 def _crowded(world, base, q_place, clearance: float = NEIGHBOUR_CLEARANCE) -> bool:

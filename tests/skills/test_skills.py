@@ -93,6 +93,43 @@ def test_a_feasible_command_is_planned_without_moving_anything(far_world):
     np.testing.assert_allclose(d.steps[-1].motion.trajectory.q[-1], goal, atol=1e-9)
 
 
+def test_a_carry_whose_straight_drive_is_blocked_with_the_arm_out_tucks_before_sampling_a_way_round(far_world, monkeypatch):
+    """A carry along the table: with the arm out (the object lifted over the table) the straight
+    line is blocked here (a stand-in for the objects it would sweep over), so the object is tucked
+    and carried straight, not along a sampled way round with the arm out."""
+    from tamp.grasps import place_on_surface
+    from tamp.motion.planning import NoPathError
+    from tamp.skills.planner import MotionPlanner as Planner
+
+    world = far_world
+    mp = MotionPlanner(world)
+    snap0 = world.snapshot()
+    cmd = pick(world, mp, "cup_0")
+    assert isinstance(cmd, Command), cmd
+    StepRunner(world).execute(cmd)
+    real = Planner.drive
+    home = world.config.home
+    sampled_arm_out = []
+
+    def blocked_arm_out(self, goal, is_valid, label, *args, sample=True, **kwargs):
+        if np.abs(self.world.robot.arm_q() - home).max() > 1e-6:
+            if not sample:
+                raise NoPathError("the lifted arm sweeps over the table (test)", 1, 0)
+            sampled_arm_out.append(label)
+        return real(self, goal, is_valid, label, *args, sample=sample, **kwargs)
+
+    monkeypatch.setattr(Planner, "drive", blocked_arm_out)
+    t = world.layout.table
+    target = place_on_surface(t.center[0] + 1.1, t.center[1] - t.size[1] / 2 + 0.2, t.height)
+    out = place(world, mp, target, "table", "table", open_width=cmd.grasp.width, yaws=[0.0, np.pi / 2])
+    assert isinstance(out, Command), out
+    labels = [st.label for st in out.steps if isinstance(st, Motion)]
+    assert labels[:2] == ["tuck cup_0 before carrying it", "carry cup_0 to table (arm tucked)"]
+    assert not sampled_arm_out
+    world.detach()
+    world.restore(snap0)
+
+
 def test_a_place_that_would_graze_a_neighbour_is_refused(far_world):
     """A touching-only check let a tray slide down a mug's side in its slot and drag it along; the
     place skill keeps NEIGHBOUR_CLEARANCE from other objects on a surface."""
