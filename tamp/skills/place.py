@@ -164,33 +164,41 @@ def _plan(world, mp: MotionPlanner, oid: str, support: str, base, q_pre, tcp, op
 
 
 def _carry_drive(world, mp: MotionPlanner, oid: str, support: str, base, mode: str) -> list:
-    """The carry to ``base``: the straight line or a route round the table with the arm as it is,
-    else (the object held by the fixed constraint) the same with the arm tucked, else sampled paths
-    in that order; raises PlanningFailure. A lifted arm sweeps over the table's objects, and the
-    sampling planner's way round them wound: carries of 0.4-1.3 m took 6-13 s (generated scenes
-    n15 H5 seeds 9824, 9830, 9848), where a tuck, the straight drive and the transfer out take a
-    few. Friction-held riders (physics) keep the arm as it is: a blended tuck slides them (12 mm seen)."""
-    arm0 = world.robot.arm_q()
+    """The carry to ``base``; raises PlanningFailure. With the arm as it is along the straight line
+    or a route round the table when one is free; else the faster of a sampled path with the arm as
+    it is and (the object held by the fixed constraint) a tuck, then the straight line or a route,
+    counting the tuck twice (the transfer back out costs about as much); else tucked and sampled.
+    A lifted arm sweeps over the table's objects, and the sampled way round them can wind: a carry
+    to the cabinet took 10.4 s arm out where tucked it took 6.6 s plus 2.2 s of tuck and transfer
+    (generated scene n15 H5 seed 9818). Friction-held riders (physics) keep the arm as it is: a
+    blended tuck slides them (12 mm seen)."""
+    base0, arm0 = world.robot.base_pose(), world.robot.arm_q()
     label = f"carry {oid} {_to(support)}"
-    failure = None
-    for sample in ((True,) if mode == PHYSICS else (False, True)):
+
+    def attempt(tucked: bool, sample: bool):
+        """(steps, cost, end base, end arm), or the PlanningFailure; the robot is put back at the start."""
         try:
-            m = mp.drive(base, mp.checker("base", held_clearance=CARRY_CLEARANCE), label, mode, CARRY, sample=sample)
-            return [m] if m is not None else []
+            steps = list(tuck(world, mp, f"tuck {oid} before carrying it", mode, CARRY)) if tucked else []
+            m = mp.drive(base, mp.checker("base", held_clearance=CARRY_CLEARANCE),
+                         f"{label} (arm tucked)" if tucked else label, mode, CARRY, sample=sample)
+            steps += [m] if m is not None else []
+            cost = sum(st.motion.trajectory.duration * (2 if st.group == "arm" else 1) for st in steps)
+            return steps, cost, world.robot.base_pose(), world.robot.arm_q()
         except PlanningFailure as exc:
-            world.set_robot(arm=arm0)
-            failure = exc
-        if mode == PHYSICS:
-            break
-        try:
-            steps = list(tuck(world, mp, f"tuck {oid} before carrying it", mode, CARRY))
-            m = mp.drive(base, mp.checker("base", held_clearance=CARRY_CLEARANCE), f"{label} (arm tucked)", mode,
-                         CARRY, sample=sample)
-            return steps + ([m] if m is not None else [])
-        except PlanningFailure as exc:
-            world.set_robot(arm=arm0)
-            failure = exc
-    raise failure
+            return exc
+        finally:
+            world.set_robot(base=base0, arm=arm0)
+
+    tries = [(False, True)] if mode == PHYSICS else [(False, False)]
+    out = attempt(*tries[0])
+    if isinstance(out, PlanningFailure) and mode != PHYSICS:
+        options = [o for o in (attempt(False, True), attempt(True, False)) if not isinstance(o, PlanningFailure)]
+        out = min(options, key=lambda o: o[1]) if options else attempt(True, True)
+    if isinstance(out, PlanningFailure):
+        raise out
+    steps, _, end_base, end_arm = out
+    world.set_robot(base=end_base, arm=end_arm)
+    return steps
 
 
 def _crowded(world, base, q_place, clearance: float = NEIGHBOUR_CLEARANCE) -> bool:

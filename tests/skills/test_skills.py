@@ -93,10 +93,12 @@ def test_a_feasible_command_is_planned_without_moving_anything(far_world):
     np.testing.assert_allclose(d.steps[-1].motion.trajectory.q[-1], goal, atol=1e-9)
 
 
-def test_a_carry_whose_straight_drive_is_blocked_with_the_arm_out_tucks_before_sampling_a_way_round(far_world, monkeypatch):
-    """A carry along the table: with the arm out (the object lifted over the table) the straight
-    line is blocked here (a stand-in for the objects it would sweep over), so the object is tucked
-    and carried straight, not along a sampled way round with the arm out."""
+def test_a_carry_blocked_with_the_arm_out_takes_the_faster_of_a_sampled_way_round_and_a_tucked_straight_drive(
+        far_world, monkeypatch):
+    """A carry along the table whose straight line is blocked with the arm out (a stand-in for the
+    objects the lifted arm would sweep over): the command takes whichever of the sampled way round
+    (arm out) and the tuck plus straight drive costs less (the tuck counted twice, for the transfer
+    back out); with one of them blocked too, the other."""
     from tamp.grasps import place_on_surface
     from tamp.motion.planning import NoPathError
     from tamp.skills.planner import MotionPlanner as Planner
@@ -109,23 +111,46 @@ def test_a_carry_whose_straight_drive_is_blocked_with_the_arm_out_tucks_before_s
     StepRunner(world).execute(cmd)
     real = Planner.drive
     home = world.config.home
-    sampled_arm_out = []
-
-    def blocked_arm_out(self, goal, is_valid, label, *args, sample=True, **kwargs):
-        if np.abs(self.world.robot.arm_q() - home).max() > 1e-6:
-            if not sample:
-                raise NoPathError("the lifted arm sweeps over the table (test)", 1, 0)
-            sampled_arm_out.append(label)
-        return real(self, goal, is_valid, label, *args, sample=sample, **kwargs)
-
-    monkeypatch.setattr(Planner, "drive", blocked_arm_out)
     t = world.layout.table
     target = place_on_surface(t.center[0] + 1.1, t.center[1] - t.size[1] / 2 + 0.2, t.height)
-    out = place(world, mp, target, "table", "table", open_width=cmd.grasp.width, yaws=[0.0, np.pi / 2])
-    assert isinstance(out, Command), out
-    labels = [st.label for st in out.steps if isinstance(st, Motion)]
-    assert labels[:2] == ["tuck cup_0 before carrying it", "carry cup_0 to table (arm tucked)"]
-    assert not sampled_arm_out
+
+    def carry_with(blocked):
+        """The place's first motions and the carry drives planned, each (arm out?, sampled?, seconds)."""
+        planned = []
+
+        def drive(self, goal, is_valid, label, *args, sample=True, **kwargs):
+            out = np.abs(self.world.robot.arm_q() - home).max() > 1e-6
+            if (out and not sample) or (out, sample) in blocked:
+                raise NoPathError("blocked (test)", 1, 0)
+            m = real(self, goal, is_valid, label, *args, sample=sample, **kwargs)
+            if label.startswith("carry"):
+                planned.append((out, sample, m.motion.trajectory.duration))
+            return m
+
+        monkeypatch.setattr(Planner, "drive", drive)
+        got = place(world, mp, target, "table", "table", open_width=cmd.grasp.width, yaws=[0.0, np.pi / 2])
+        assert isinstance(got, Command), got
+        return [st for st in got.steps if isinstance(st, Motion)], planned
+
+    steps, planned = carry_with(blocked={(True, True)})  # no way with the arm out
+    assert [st.label for st in steps[:2]] == ["tuck cup_0 before carrying it", "carry cup_0 to table (arm tucked)"]
+    steps, planned = carry_with(blocked={(False, False)})  # no straight drive tucked either
+    assert steps[0].label == "carry cup_0 to table" and steps[0].group == "base"
+    tucks = []
+    real_arm_to = Planner.arm_to
+
+    def arm_to(self, goal, is_valid, kind, label, *args, **kwargs):
+        m = real_arm_to(self, goal, is_valid, kind, label, *args, **kwargs)
+        if label.startswith("tuck cup_0 before carrying"):
+            tucks.append(m.motion.trajectory.duration)
+        return m
+
+    monkeypatch.setattr(Planner, "arm_to", arm_to)
+    steps, planned = carry_with(blocked=set())  # both planned: the cheaper taken
+    arm_out = [d for out, sample, d in planned if out][0]
+    tucked = 2 * tucks[0] + [d for out, sample, d in planned if not out][0]
+    chosen_tucked = steps[0].group == "arm"
+    assert chosen_tucked == (tucked < arm_out)
     world.detach()
     world.restore(snap0)
 
