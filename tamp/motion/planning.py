@@ -128,10 +128,6 @@ def _in_bounds(q: np.ndarray, low: np.ndarray, high: np.ndarray) -> bool:
     return bool(np.all(q >= low) and np.all(q <= high))
 
 
-def _in_bounds_all(path: np.ndarray, low: np.ndarray, high: np.ndarray) -> bool:
-    return bool(np.all(path >= low) and np.all(path <= high))
-
-
 Routes = Callable[[np.ndarray, np.ndarray], Sequence[np.ndarray]]  # (start, goal) -> (K, 2) interior xy waypoints
 
 
@@ -261,8 +257,7 @@ def _plan(
     for k, g in valid_goals if routes is not None else ():  # then the caller's routes, densely checked
         for xy in routes(start, g):
             path = _route_path(start, g, np.asarray(xy, dtype=float), difference)
-            if _in_bounds_all(path, space.low, space.high) and first_invalid_on_path(path, check, resolution,
-                                                                                      difference) is None:
+            if _in_bounds(path, space.low, space.high) and first_invalid_on_path(path, check, resolution, difference) is None:
                 return PlannedPath(path, PlanStats("route", False, checks=check.calls, goal_index=k))
     if attempts <= 0:
         raise NoPathError("neither the straight line nor a route is free (no sampling planner asked for)",

@@ -2,9 +2,9 @@
 
 Backtracks over base poses x grasps (tamp.skills.candidates, tamp.grasps.grasps_for): a candidate
 is cheap-filtered by IK (pre-grasp, grasp, not on a joint limit, lift) and then planned whole
-inside ``World.saved()``: drive (only when the base must move; with the arm as the last place left
-it when that drive is free, else tucked first; without a drive the arm goes straight from there), open, transit to the pre-grasp, approach, close,
-attach, lift. With ``then`` (a callable planning the next command from the lifted state, e.g. the place
+inside ``World.saved()``: drive (only when the base must move; with the arm where the last place
+left it when that drive is free, else tucked first; without a drive the arm goes straight from
+there), open, transit to the pre-grasp, approach, close, attach, lift. With ``then`` (a callable planning the next command from the lifted state, e.g. the place
 that follows), the candidate counts only if that command is feasible too, so a pick never starts
 when its object cannot then be put where the plan wants it; ``then`` runs first (from the lifted
 state set kinematically), and a grasp after which it failed is not tried from other bases. Nothing moves; the world is left as

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from tamp.skills.candidates import side_of
+
 RING_OFFSETS = (0.7, 0.85, 1.0)  # m from the table's edges to the base's centre on the ring
 CORNER_CUT = 0.3  # m each corner of the ring is cut back along both of its edges
 
@@ -82,8 +84,6 @@ def table_routes(world):
     different sides of it, ring routes per :data:`RING_OFFSETS`, first cutting diagonally onto and
     off the ring (fewer corners), then straight out and in; none otherwise (a drive to the cabinet
     keeps the sampling planner's path: the ring's way out to the cabinet was 4-9 s longer)."""
-    from tamp.skills.candidates import side_of
-
     t = world.layout.table
     half = (t.size[0] / 2, t.size[1] / 2)
 
