@@ -189,8 +189,7 @@ def _carry_drive(world, mp: MotionPlanner, oid: str, support: str, base, mode: s
         finally:
             world.set_robot(base=base0, arm=arm0)
 
-    tries = [(False, True)] if mode == PHYSICS else [(False, False)]
-    out = attempt(*tries[0])
+    out = attempt(False, mode == PHYSICS)  # with riders the arm stays as it is, sampled if need be
     if isinstance(out, PlanningFailure) and mode != PHYSICS:
         options = [o for o in (attempt(False, True), attempt(True, False)) if not isinstance(o, PlanningFailure)]
         out = min(options, key=lambda o: o[1]) if options else attempt(True, True)
