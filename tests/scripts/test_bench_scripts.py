@@ -1,22 +1,9 @@
 """scripts/bench_execution.py's summary and scripts/profile_run.py's buckets (pure parts, fast)."""
 
 import cProfile
-import importlib.util
 import pstats
-import sys
-from pathlib import Path
 
 import numpy as np
-
-SCRIPTS = Path(__file__).resolve().parents[2] / "scripts"
-
-
-def load(name):
-    spec = importlib.util.spec_from_file_location(name, SCRIPTS / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    sys.modules.setdefault(name, module)
-    spec.loader.exec_module(sys.modules[name])
-    return sys.modules[name]
 
 
 def _row(tree, scene, method, planned, executed, ok=True, stack=None):
@@ -25,8 +12,8 @@ def _row(tree, scene, method, planned, executed, ok=True, stack=None):
             "checks_failed": 0, "rc": 0 if ok else 1, "failure": "" if ok else "boom"}
 
 
-def test_summary_reports_reductions_only_where_both_methods_succeed():
-    bench = load("bench_execution")
+def test_summary_reports_reductions_only_where_both_methods_succeed(load_script):
+    bench = load_script("bench_execution")
     rows = [_row("a", "s1", "standard", 200.0, 300.0), _row("a", "s1", "hrl", 100.0, 200.0, stack=5.0),
             _row("a", "s2", "standard", 200.0, 300.0), _row("a", "s2", "hrl", 90.0, 10.0, ok=False, stack=3.0),
             _row("b", "s1", "standard", 1.0, 1.0)]
@@ -38,12 +25,12 @@ def test_summary_reports_reductions_only_where_both_methods_succeed():
     assert text.count("| s1 |") == 2  # tree b's row is not in tree a's table
 
 
-def test_profile_buckets_count_ik_time_and_nothing_else():
+def test_profile_buckets_count_ik_time_and_nothing_else(load_script):
     from robots.config import arm_limits
     from robots.ik import solve_ik
     from robots.kinematics import rot_x, transform
 
-    profile = load("profile_run")
+    profile = load_script("profile_run")
     empty = cProfile.Profile()
     empty.enable()
     empty.disable()

@@ -1,22 +1,17 @@
 """scripts/calibrated_plans.py: plans under the paper and the calibrated constants, priced by the model."""
 
-import importlib.util
 import json
-from pathlib import Path
 
 from scenes.layout_sim import generate_sim_scene
 from tamp.calibration.model import CalibratedModel, PaperConstants, save_model
 from tamp.scene import save_scene
 
-SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "calibrated_plans.py"
 RICH = {"stack": (4.0, 6.0, 1.5), "grasp_stack": (3.0, 0.5, 0.9), "transport": (5.0, 1.0, 0.3), "place": (2.5, 0.4),
         "return": (3.0, 1.0)}
 
 
-def test_reach_costing_a_lot_changes_the_exact_plan(tmp_path, capsys):
-    spec = importlib.util.spec_from_file_location("calibrated_plans", SCRIPT)
-    script = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(script)
+def test_reach_costing_a_lot_changes_the_exact_plan(tmp_path, capsys, load_script):
+    script = load_script("calibrated_plans")
     scene = save_scene(generate_sim_scene(6, 3, 4), tmp_path / "s.json")
     for name, inv_v1, expect in (("same", 1.0, False), ("far", 1e4, True)):  # 10^4 s per metre: no stacking pays
         model = save_model(CalibratedModel(PaperConstants(1.0, inv_v1, 7.0), RICH), tmp_path / f"{name}.json")

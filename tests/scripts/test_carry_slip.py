@@ -1,26 +1,12 @@
 """scripts/carry_slip.py in physics: riders of a 6-high carried stack stay put at the derived carry
 limit and slide beyond the stack-intact threshold far above it."""
 
-import importlib.util
-import sys
-from pathlib import Path
-
 from tamp.execution.checks import SLIP_TOL
 from tamp.motion.carry_limits import stack_acceleration_limit
 
-SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "carry_slip.py"
 
-
-def load_script():
-    spec = importlib.util.spec_from_file_location("carry_slip", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules.setdefault("carry_slip", module)  # its dataclass looks its module up there
-    spec.loader.exec_module(sys.modules["carry_slip"])
-    return sys.modules["carry_slip"]
-
-
-def test_six_high_stack_holds_at_the_derived_limit_and_slips_far_above_it():
-    script = load_script()
+def test_six_high_stack_holds_at_the_derived_limit_and_slips_far_above_it(load_script):
+    script = load_script("carry_slip")
     chain = script.STACKS["6-high chain"]
     limit = stack_acceleration_limit([0.5] * len(chain))  # catalogue friction 0.5 throughout
     at_limit = script.run_trial("6-high chain", chain, 0.5, limit)
@@ -30,9 +16,9 @@ def test_six_high_stack_holds_at_the_derived_limit_and_slips_far_above_it():
     assert harsh.max_slip_m > SLIP_TOL
 
 
-def test_low_friction_lowers_the_limit_in_step_with_physics():
+def test_low_friction_lowers_the_limit_in_step_with_physics(load_script):
     """At friction 0.3 the derived limit (0.66 m/s^2) holds, the 0.5-friction one (1.75) does not."""
-    script = load_script()
+    script = load_script("carry_slip")
     chain = script.STACKS["nested: small bowl in a bowl on a plate"]
     low = stack_acceleration_limit([0.3] * len(chain))
     assert script.run_trial("nested", chain, 0.3, low).max_slip_m < 0.2 * SLIP_TOL
