@@ -140,7 +140,7 @@ def _route_path(start: np.ndarray, goal: np.ndarray, xy: np.ndarray, difference=
     turn = (difference(start, goal) if difference is not None else goal - start)[2]
     yaw = start[2] + u * turn
     if difference is not None:
-        yaw = np.array([wrap_angle(y) for y in yaw])
+        yaw = wrap_angle(yaw)
     path = np.column_stack([pts, yaw])
     path[0], path[-1] = start, goal
     return path
