@@ -1,8 +1,9 @@
 """Drives round the table along a ring of straight lines outside its edges, corners cut.
 
-The sampling planner's paths round the table kept 6-12 waypoints hugging its corners, and their
-timing slowed at every one: 4-21 s for drives a ring round the table covers in about half of
-that (generated scene n15 H5 seed 9806). A ring route is one candidate path per ring offset, tried
+The sampling planner's paths round the table kept 3-13 waypoints hugging its corners, and their
+timing slowed at every one: on the same pairs of standing poses the ring's drives take 0.82-0.84x
+as long on average, and the worst 8.8-10.7 s instead of 11.8-17.8 s (three generated tables,
+scripts/drive_round_table.py). A ring route is one candidate path per ring offset, tried
 (densely checked) after the straight line and before the sampling planner
 (:func:`tamp.motion.planning.plan_base_path`'s ``routes``), for drives between two sides of the table.
 """
