@@ -83,7 +83,8 @@ def _check_run(run_dir: str, as_json: bool) -> bool:
         return False
     out = {"run": run_dir, "ok": summary.ok, "arm_motions": summary.arm_motions,
            "base_motions": summary.base_motions, "gripper_events": summary.gripper_events,
-           "motion_s": round(summary.motion_seconds, 6)}
+           "motion_s": round(summary.motion_seconds, 6),
+           "program_s": round(summary.program_seconds, 6)}
     if summary.problem is not None:
         out.update(event=summary.problem.event, error=summary.problem.message)
     _report(as_json, out, summary.line(), ok=summary.ok)

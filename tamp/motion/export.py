@@ -47,6 +47,7 @@ class MotionSegment:
     label: str = ""
     accel_scale: float | None = None  # None: the acceleration scale that goes with speed_scale (its square)
     concurrent_with: int | None = None  # index of a motion of the other group this one runs alongside
+    offset_s: float = 0.0  # with concurrent_with: starts this long after that motion starts
 
     def __post_init__(self) -> None:
         if self.kind not in SEGMENT_KINDS:
@@ -172,6 +173,7 @@ def export_motion(
             entry["accel_scale"] = ev.accel_scale
         if ev.concurrent_with is not None:
             entry["concurrent_with"] = ev.concurrent_with
+            entry["offset_s"] = ev.offset_s
         entries.append(entry)
     scales = sorted({e["speed_scale"] for e in entries if "speed_scale" in e})
     manifest = {

@@ -72,6 +72,8 @@ def load_events(run_dir: str | Path, speed_scale: float = 1.0, accel_scale: floa
     robot = {"arm": cfg.arm, "base": cfg.base}
     scaled = speed_scale != 1.0 or accel != 1.0
     events: list[Event] = []
+    stretch: dict[int, float] = {}  # event index -> re-timed / recorded duration
+    busy: dict[int, float] = {}  # partner index -> where its last concurrent motion ends (s from its start)
     for e in manifest.events:
         if isinstance(e, GripperEntry):
             events.append(e.event)
@@ -85,8 +87,14 @@ def load_events(run_dir: str | Path, speed_scale: float = 1.0, accel_scale: floa
             timed, lim = retime(traj, e.timing, robot[e.group], speed_scale, accel_scale)
         else:
             timed, lim = as_timed(traj, e.timing), timed_within(traj, robot[e.group])
+        stretch[e.index] = timed.duration / traj.duration if traj.duration > 0 else 1.0
+        offset = 0.0
+        if e.concurrent_with is not None:  # the same share of the partner's re-timed span, after the one before
+            j = e.concurrent_with
+            offset = max(round(e.offset_s * stretch.get(j, 1.0) / timed.dt) * timed.dt, busy.get(j, 0.0))
+            busy[j] = offset + timed.duration
         events.append(MotionSegment(e.kind, timed, lim, speed_scale, e.label, accel if scaled else None,
-                                    e.concurrent_with))
+                                    e.concurrent_with, offset))
     meta = dict(manifest.metadata)
     meta["exported_from"] = str(manifest.run_dir)
     meta.update(speed_scale=speed_scale, accel_scale=accel)

@@ -35,6 +35,7 @@ class MotionEntry:
     timing: str
     speed_scale: float
     concurrent_with: int | None = None
+    offset_s: float = 0.0  # with concurrent_with: the start after that motion's start (s)
 
 
 @dataclass(frozen=True)
@@ -99,9 +100,12 @@ def _motion(d: dict[str, Any], group: str, run_dir: Path, where: str) -> MotionE
     conc = d.get("concurrent_with")
     if conc is not None and (isinstance(conc, bool) or not isinstance(conc, int)):
         raise TampInputError(f"{where}: 'concurrent_with' must be an event index, got {conc!r}")
+    offset = _number(d, "offset_s", where, 0.0)
+    if offset < 0.0 or (offset > 0.0 and conc is None):
+        raise TampInputError(f"{where}: 'offset_s' {offset:g} must be >= 0 and needs 'concurrent_with'")
     return MotionEntry(
         int(d["index"]), group, kind, str(d.get("label", "")), csv, js, samples, duration,
-        str(d.get("timing", "")), _number(d, "speed_scale", where, 1.0), conc,
+        str(d.get("timing", "")), _number(d, "speed_scale", where, 1.0), conc, offset,
     )
 
 

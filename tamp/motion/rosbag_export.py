@@ -131,7 +131,8 @@ def write_bag(
         for index, ev in enumerate(events):
             start = clock_ns
             if isinstance(ev, MotionSegment) and ev.concurrent_with is not None:
-                start = starts[ev.concurrent_with]  # runs alongside that motion (checked before writing)
+                # runs alongside that motion, from its offset (checked before writing)
+                start = starts[ev.concurrent_with] + round(ev.offset_s * 1e9)
             starts[index] = start
             put(EVENTS_TOPIC, types["std_msgs/msg/String"](data=json.dumps(_event_record(index, ev))), start)
             if isinstance(ev, GripperEvent):

@@ -11,7 +11,9 @@ What "continuous program" means here, checked in event order and stopping at the
   :data:`JOIN_TOLERANCE` (rad for joints and yaw, m for x/y; the simulator's settle offset after
   a physics-replayed motion measured up to 1.1e-5), so nothing moves between two motions of a group;
 - motions run one at a time: the base and the arm never move together, unless a motion says
-  ``"concurrent_with": j`` (an earlier motion of the other group, with no gripper event between);
+  ``"concurrent_with": j`` (the last motion of the other group before it, with no gripper event
+  between): it then starts ``"offset_s"`` (default 0) after event j starts, and not before the
+  previous motion of its own group has ended; every other event starts when all before it ended;
 - gripper events sit between motions, within the Franka Hand's width and speed; the gripper
   holds an object from a grasp to the next release; a transfer moves only while holding, a
   transit only while not, and a retreat right after an approach needs a gripper event between
@@ -57,6 +59,7 @@ class RunSummary:
     gripper_events: int
     motion_seconds: float
     problem: Problem | None
+    program_seconds: float = 0.0  # first motion's start to last motion's end (less than motion_seconds with overlaps)
 
     @property
     def ok(self) -> bool:
@@ -68,7 +71,8 @@ class RunSummary:
             return f"{self.run_dir / 'manifest.json'}: {self.problem.message}"
         return (
             f"{self.run_dir}: ok, {self.arm_motions} arm motions, {self.base_motions} base motions, "
-            f"{self.gripper_events} gripper events, {self.motion_seconds:.3f} s of motion; one at a time, "
+            f"{self.gripper_events} gripper events, {self.motion_seconds:.3f} s of motion in a "
+            f"{self.program_seconds:.3f} s program; one at a time or where marked concurrent, "
             f"joins within {JOIN_TOLERANCE:g} and at rest, every file within the robot's limits"
         )
 
@@ -143,9 +147,13 @@ def check_manifest(manifest: RunManifest) -> RunSummary:
     open_approach: MotionEntry | None = None  # an approach with no gripper event after it yet
     last_gripper = -1
     last_motion: dict[str, MotionEntry] = {}
+    clock = 0.0  # program time when everything listed so far has ended
+    start_at: dict[int, float] = {}  # motion event -> its start on the program clock
+    free_at = {"arm": 0.0, "base": 0.0}  # when each group's last motion ends
 
     def result(problem: Problem | None) -> RunSummary:
-        return RunSummary(manifest.run_dir, counts["arm"], counts["base"], counts["gripper"], seconds, problem)
+        return RunSummary(manifest.run_dir, counts["arm"], counts["base"], counts["gripper"], seconds, problem,
+                          clock)
 
     for pos, e in enumerate(manifest.events):
         if e.index != pos:
@@ -178,6 +186,13 @@ def check_manifest(manifest: RunManifest) -> RunSummary:
             if partner is None or partner.index != e.concurrent_with or last_gripper > partner.index:
                 return result(Problem(e.index, f"{_describe(e)}: concurrent_with {e.concurrent_with} must name "
                                                f"the last {other} motion before it, with no gripper event between"))
+            start = start_at[e.concurrent_with] + e.offset_s
+            if start < free_at[e.group] - DT / 2:
+                return result(Problem(e.index, f"{_describe(e)}: starts at {start:.3f} s (offset_s {e.offset_s:g} "
+                                               f"after event {e.concurrent_with}), before the {e.group}'s motion "
+                                               f"before it ends at {free_at[e.group]:.3f} s"))
+        else:
+            start = clock
         if e.group in ends:
             prev, prev_entry = ends[e.group]
             gap = _join_gap(prev, traj.q[0], lim)
@@ -201,6 +216,9 @@ def check_manifest(manifest: RunManifest) -> RunSummary:
             open_approach = e if e.kind == "approach" else None
         ends[e.group] = (traj.q[-1].copy(), e)
         last_motion[e.group] = e
+        start_at[e.index] = start
+        free_at[e.group] = start + traj.duration
+        clock = max(clock, free_at[e.group])
         counts[e.group] += 1
         seconds += traj.duration
     return result(None)

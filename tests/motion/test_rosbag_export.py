@@ -75,11 +75,26 @@ def test_gripper_commands_and_run_order_follow_the_manifest(exported_run, bag):
         assert m.position == pytest.approx(e["width"] / 2) and m.max_effort == (e.get("force") or 0.0)
     stamps = [t for _, t, _ in messages]
     assert stamps == sorted(stamps) and stamps[0] == 0
-    # each trajectory starts after the previous one has run its course
-    starts = [(t, m) for topic, t, m in messages if topic in (ARM_TOPIC, BASE_TOPIC)]
-    for (t0, m0), (t1, _) in zip(starts, starts[1:], strict=False):
-        end = m0.points[-1].time_from_start
-        assert t1 >= t0 + end.sec * 10**9 + end.nanosec
+    # a trajectory starts after everything before it has run its course, or, marked as running
+    # alongside a motion of the other group, at that motion's start plus its offset; never while
+    # its own group still moves
+    start, done, free, entry = {}, 0, {ARM_TOPIC: 0, BASE_TOPIC: 0}, None
+    for topic, t, m in messages:
+        if topic == EVENTS_TOPIC:
+            entry = json.loads(m.data)
+            continue
+        if topic not in (ARM_TOPIC, BASE_TOPIC):
+            continue
+        e = events[entry["index"]]
+        if "concurrent_with" in e:
+            assert t == start[e["concurrent_with"]] + round(e["offset_s"] * 1e9)
+        else:
+            assert t >= done
+        assert t >= free[topic]
+        end = m.points[-1].time_from_start
+        start[e["index"]], free[topic] = t, t + end.sec * 10**9 + end.nanosec
+        done = max(done, free[topic])
+    assert any("concurrent_with" in e for e in events)
 
 
 def test_an_mcap_bag_holds_the_same_messages(exported_run, bag, tmp_path):

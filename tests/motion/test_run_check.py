@@ -215,3 +215,40 @@ def test_join_tolerance_covers_the_simulators_settle_offset(exported_run):
                 worst = max(worst, float(np.max(np.abs(q[0] - last[e["type"]]))))
             last[e["type"]] = q[-1]
     assert 0.0 < worst < JOIN_TOLERANCE  # 1.1e-5 measured
+
+
+def test_a_concurrent_motion_may_not_start_before_its_own_group_is_free(exported_run, tmp_path):
+    """Two arm motions marked as running alongside one drive from its start: the second would
+    start while the first still moves the arm, and the check names it; at an offset after the
+    first one ends it passes."""
+    events = events_of(exported_run)
+    b = next(i for i, e in enumerate(events[:-2]) if e["type"] == "base_trajectory"
+             and events[i + 1]["type"] == events[i + 2]["type"] == "arm_trajectory")
+    first = events[b + 1]["duration"]
+    plain = [{k: v for k, v in e.items() if k not in ("concurrent_with", "offset_s")} for e in events]
+
+    def marked(second_offset: float) -> list[dict]:
+        out = list(plain)
+        out[b + 1] = dict(plain[b + 1], concurrent_with=b, offset_s=0.0)
+        out[b + 2] = dict(plain[b + 2], concurrent_with=b, offset_s=second_offset)
+        return out
+
+    bad = check_run(relist(exported_run, tmp_path / "bad", marked(0.0))).problem
+    assert bad is not None and bad.event == b + 2 and "before the arm's motion before it ends" in bad.message
+    ok = check_run(relist(exported_run, tmp_path / "ok", marked(first)))
+    assert ok.ok, ok.problem
+    assert ok.program_seconds < ok.motion_seconds  # the overlap shortens the program
+
+
+def test_an_offset_needs_a_partner_and_may_not_be_negative(exported_run, tmp_path):
+    from tamp.errors import TampInputError
+
+    events = events_of(exported_run)
+    a = next(i for i, e in enumerate(events) if e["type"] == "arm_trajectory" and i > 0
+             and events[i - 1]["type"] == "base_trajectory")
+    lone = [{k: v for k, v in e.items() if k not in ("concurrent_with", "offset_s")} for e in events]
+    for k, change in enumerate(({"offset_s": 0.5}, {"concurrent_with": a - 1, "offset_s": -0.1})):
+        run = relist(exported_run, tmp_path / f"bad{k}", [dict(e, **change) if i == a else e
+                                                          for i, e in enumerate(lone)])
+        with pytest.raises(TampInputError, match="offset_s"):
+            check_run(run)
