@@ -143,10 +143,11 @@ def _run_query(world, q: _Query, limits: JointLimits, blimits: JointLimits, plan
 def _apply(world, cmd, limits: JointLimits, blimits: JointLimits, records: list, exports: list, stage: list) -> None:
     """Record a skill command's motions and apply its end states kinematically (no physics here)."""
     from tamp.motion.export import GripperEvent
-    from tamp.skills.command import Attach, Close, Detach, Motion, Open
+    from tamp.skills.command import Attach, Close, Detach, Motion, Open, Together
 
     speed = world.config.gripper.max_speed
-    for step in cmd.steps:
+    steps = [m for s in cmd.steps for m in (s.in_sequence() if isinstance(s, Together) else (s,))]
+    for step in steps:  # a drive with arm motions during it as planned, one after another
         if isinstance(step, Motion):
             lim = blimits if step.group == "base" else limits
             records.append(_record(step.motion, lim, step.motion.path.stats.checks, 0.0))

@@ -27,7 +27,7 @@ from tamp.execution.report import CheckRecord
 from tamp.grasps import place_on_object, place_on_surface
 from tamp.skills import Command, Infeasible, MotionPlanner, drive, pick, place
 from tamp.skills.candidates import aligned_yaws, shared_bases
-from tamp.skills.place import CARRY, NEIGHBOUR
+from tamp.skills.place import CARRY, HOME, NEIGHBOUR
 from tamp.task_plan import Action
 
 ROUND = ("disc", "bowl", "pot", "cup", "lid")
@@ -157,9 +157,10 @@ class ActionExecutor:
         self.steps.settle(0.2, "settle after transport")
         return stack_intact_records(w, before, "transport"), cmd
 
-    def place(self, cmd: Command) -> list[CheckRecord]:
-        """The rest of the transport's place command: transfer, lower, release, settle, retreat, home."""
-        return self._put_down(cmd, "main")
+    def place(self, cmd: Command, tuck_home: bool = True) -> list[CheckRecord]:
+        """The rest of the transport's place command: transfer, lower, release, settle, retreat, and
+        (``tuck_home``) home; without it the arm stays out for the drive back to tuck on its way."""
+        return self._put_down(cmd, ("main", HOME) if tuck_home else "main")
 
     def go_back(self, upcoming: str | None) -> list[CheckRecord]:
         """Drive back to the table: facing ``upcoming`` (the next object the plan picks) from the

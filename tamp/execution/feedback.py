@@ -152,7 +152,7 @@ class FeedbackLoop:
                 elif action.kind == "transport":
                     checks, carry = self._transport(action, index, self._reserved(queue))
                 elif action.kind == "place":
-                    checks = self.ex.place(carry)
+                    checks = self.ex.place(carry, tuck_home=not (queue and queue[0].kind == "return"))
                     bottom = action.objects[0]
                     key = self.slots.assigned.get(bottom, bottom)
                     self.slots.take(bottom, key)

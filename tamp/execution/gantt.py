@@ -2,7 +2,8 @@
 
 Reads only the :class:`tamp.execution.report.ExecutionReport`'s action and step records, so a
 saved report can be drawn again later. Steps of an action are laid end to end from the action's
-start on the executed clock (actions follow each other, as the executor runs them); two lanes at
+start on the executed clock (actions follow each other, as the executor runs them), an arm motion
+run during a drive at its offset on the drive (so the base and arm lanes overlap there); two lanes at
 the top show the same actions on the executed clock and on the planned time model's clock, so
 where execution loses time against the plan is visible at a glance.
 """
@@ -15,7 +16,7 @@ from pathlib import Path
 
 from tamp.atomic_write import write_bytes_atomic
 from tamp.errors import TampInputError
-from tamp.execution.report import ExecutionReport
+from tamp.execution.report import ExecutionReport, step_starts
 
 PLANNED, EXECUTED = "planned (time model)", "executed action"
 STEP_LANES: tuple[str, ...] = ("base", "arm", "gripper", "settle")
@@ -61,10 +62,10 @@ def gantt_bars(report: ExecutionReport) -> list[Bar]:
         if not a.executed:
             continue
         bars.append(Bar(EXECUTED, executed_t, a.executed_s, a.index, a.kind, a.kind))
-        t = executed_t
-        for s in a.steps:
-            bars.append(Bar(lane_of(s.kind), t, s.duration_s, a.index, a.kind, s.label, s.mode == "physics"))
-            t += s.duration_s
+        starts, _ = step_starts(a.steps)
+        for s, start in zip(a.steps, starts, strict=True):
+            bars.append(Bar(lane_of(s.kind), executed_t + start, s.duration_s, a.index, a.kind, s.label,
+                            s.mode == "physics"))
         executed_t += a.executed_s
     return bars
 

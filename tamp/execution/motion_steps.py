@@ -3,7 +3,9 @@
 Motions are already planned and timed (tamp.skills); here they are replayed: free-space motions
 kinematically (the robot is set sample by sample only where a GIF frame is due, then at the goal),
 motions carrying friction-held riders in physics at the world's 1 kHz step, one step per
-trajectory sample, so their executed time equals the trajectory's duration. Closing the fingers,
+trajectory sample, so their executed time equals the trajectory's duration; a drive with arm
+motions during it (:class:`tamp.skills.command.Together`) kinematically, the arm motions recorded
+and exported as running alongside the drive at their offsets. Closing the fingers,
 the release and settling always run in physics. Every step is recorded
 (:class:`tamp.execution.report.StepRecord`) and every motion kept for export
 (:mod:`tamp.motion.export` events).
@@ -17,7 +19,17 @@ from robots.kinematics import wrap_angle
 from tamp.execution.gif import GifRecorder
 from tamp.execution.report import StepRecord
 from tamp.motion.trajectory import TimedTrajectory
-from tamp.skills.command import PHYSICS, Attach, Close, Command, Detach, Motion, Open, Settle
+from tamp.skills.command import (
+    PHYSICS,
+    Attach,
+    Close,
+    Command,
+    Detach,
+    Motion,
+    Open,
+    Settle,
+    Together,
+)
 
 EXPORT_KIND = {"transit": "transit", "transfer": "transfer", "approach": "approach", "place": "approach",
                "retreat": "retreat", "lift": "retreat", "base": "base"}
@@ -50,13 +62,16 @@ class StepRunner:
         out, self.steps = self.steps, []
         return out
 
-    def execute(self, command: Command, phase: str | None = None) -> None:
-        """Run ``command``'s steps (only those of ``phase`` when given) in order."""
+    def execute(self, command: Command, phase: str | tuple[str, ...] | None = None) -> None:
+        """Run ``command``'s steps (only those of ``phase``, one or several, when given) in order."""
+        phases = (phase,) if isinstance(phase, str) else phase
         for step in command.steps:
-            if phase is not None and step.phase != phase:
+            if phases is not None and step.phase not in phases:
                 continue
             if isinstance(step, Motion):
                 self.play(step)
+            elif isinstance(step, Together):
+                self.play_together(step)
             elif isinstance(step, Open):
                 self.open_to(step.width, step.label) if step.timed else self._open_now(step.width)
             elif isinstance(step, Close):
@@ -70,15 +85,19 @@ class StepRunner:
                 self.settle(step.seconds, step.label)
 
     # --- recording --------------------------------------------------------------------------
-    def _record(self, step: Motion) -> None:
+    def _record(self, step: Motion, alongside: tuple[int, float] | None = None) -> None:
+        """Record and keep for export; ``alongside``: (export index of the drive, offset s) of an
+        arm motion run during that drive."""
         from tamp.motion.export import MotionSegment
 
         tr = step.motion.trajectory
         robot = self.base_limits if step.group == "base" else self.limits
         lim = step.motion.limits or robot  # a slowed motion records the limits it was timed within
-        self.exports.append(MotionSegment(EXPORT_KIND[step.kind], tr, lim, label=step.label))
+        partner, offset = alongside if alongside is not None else (None, 0.0)
+        self.exports.append(MotionSegment(EXPORT_KIND[step.kind], tr, lim, label=step.label,
+                                          concurrent_with=partner, offset_s=offset))
         self.steps.append(StepRecord(step.kind, step.label, tr.duration, tr.timing, tr.requested, tr.note, step.mode,
-                                     len(self.exports) - 1))
+                                     len(self.exports) - 1, None if alongside is None else offset))
 
     def _gripper_event(self, action: str, width: float, label: str, force: float | None = None) -> None:
         from tamp.motion.export import GripperEvent
@@ -100,6 +119,31 @@ class StepRunner:
             if np.abs(err[:2]).max() > BASE_TOL or abs(err[2]) > BASE_YAW_TOL:
                 raise ExecutionError(f"base motion ({step.label})", "", f"the base ended {np.round(err, 4).tolist()} "
                                      "(x, y, yaw) from its goal")
+
+    def play_together(self, step: Together) -> None:
+        """Replay a drive and the arm motions during it (kinematically) and record each motion."""
+        if any(m.mode == PHYSICS for m in step.motions):
+            raise ValueError("a drive with arm motions during it is replayed kinematically only")
+        w, drive = self.world, step.drive.motion.trajectory
+        dt = drive.dt
+        starts = [int(round(off / dt)) for off in step.offsets]
+        arms = [m.motion.trajectory for m in step.arm]
+        n = int(round(step.duration_s / dt))
+        if self.gif is not None:
+            for k in range(1, n + 1):
+                if not self.gif.due(self.clock + k * dt):
+                    continue
+                j = max([i for i, s0 in enumerate(starts) if s0 <= k], default=None)
+                arm = arms[0].q[0] if j is None else arms[j].q[min(k - starts[j], arms[j].samples - 1)]
+                w.set_robot(base=drive.q[min(k, drive.samples - 1)], arm=arm)
+                self.gif.capture(w, self.clock + k * dt)
+        w.set_robot(base=drive.q[-1], arm=arms[-1].q[-1])
+        w.command(base=drive.q[-1], arm=arms[-1].q[-1])
+        self._record(step.drive)
+        index = len(self.exports) - 1
+        for m, off in zip(step.arm, step.offsets, strict=True):
+            self._record(m, (index, off))
+        self.clock += n * dt
 
     def _replay(self, tr: TimedTrajectory, group: str, mode: str) -> None:
         w = self.world

@@ -22,7 +22,9 @@ class StepRecord:
     """One executed step of an action: a timed motion, a gripper move or a settle.
 
     ``kind``: base / transit / transfer / approach / retreat / gripper / settle; ``timing``:
-    blended or stop_at_waypoints for motions ("" otherwise); ``mode``: kinematic or physics replay.
+    blended or stop_at_waypoints for motions ("" otherwise); ``mode``: kinematic or physics replay;
+    ``offset_s``: an arm motion run during the drive recorded last before it without an offset,
+    starting this long after that drive started (None: the step starts when all before it ended).
     """
 
     kind: str
@@ -33,18 +35,36 @@ class StepRecord:
     fallback: str = ""
     mode: str = "kinematic"
     export_index: int | None = None
+    offset_s: float | None = None
 
     def to_dict(self) -> dict[str, Any]:
-        return {"kind": self.kind, "label": self.label, "duration_s": self.duration_s, "timing": self.timing,
-                "requested_timing": self.requested_timing, "fallback": self.fallback, "mode": self.mode,
-                "export_index": self.export_index}
+        out = {"kind": self.kind, "label": self.label, "duration_s": self.duration_s, "timing": self.timing,
+               "requested_timing": self.requested_timing, "fallback": self.fallback, "mode": self.mode,
+               "export_index": self.export_index}
+        if self.offset_s is not None:
+            out["offset_s"] = self.offset_s
+        return out
 
     @staticmethod
     def from_dict(d: dict[str, Any]) -> StepRecord:
-        idx = d.get("export_index")
+        idx, off = d.get("export_index"), d.get("offset_s")
         return StepRecord(d["kind"], d["label"], float(d["duration_s"]), d.get("timing", ""),
                           d.get("requested_timing", ""), d.get("fallback", ""), d.get("mode", "kinematic"),
-                          None if idx is None else int(idx))
+                          None if idx is None else int(idx), None if off is None else float(off))
+
+
+def step_starts(steps) -> tuple[list[float], float]:
+    """Each step's start from the first step's start, and the end of the last to end (the span):
+    a step without ``offset_s`` starts when every step before it has ended, one with it that long
+    after the last such step started."""
+    starts, anchor, end = [], 0.0, 0.0
+    for s in steps:
+        start = end if s.offset_s is None else anchor + s.offset_s
+        if s.offset_s is None:
+            anchor = start
+        starts.append(start)
+        end = max(end, start + s.duration_s)
+    return starts, end
 
 
 @dataclass(frozen=True)

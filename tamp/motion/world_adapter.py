@@ -65,17 +65,18 @@ def world_checker(
     allowed: Iterable[tuple[str, str]] = (),
     held_clearance: float = 0.0,
 ) -> CollisionChecker:
-    """A checker moving the arm (``group='arm'``) or the base (``'base'``) of ``world``'s robot.
+    """A checker moving the arm (``group='arm'``), the base (``'base'``) or both (``'body'``: the
+    base's x, y, yaw then the 7 arm joints, for an arm motion during a drive) of ``world``'s robot.
 
     ``allowed``: pairs of names whose contacts are ignored, each 'robot', an object id, 'table',
     'cabinet' or 'floor' (e.g. ('plate_0', 'table') while lifting plate_0 off the table).
     ``held_clearance``: the gap (m) held objects must keep to every other object; one already
     closer now may not get closer (a carried stack must not graze what it passes over).
     """
-    if group not in ("arm", "base"):
-        raise ValueError(f"group {group!r}: use 'arm' or 'base'")
+    if group not in ("arm", "base", "body"):
+        raise ValueError(f"group {group!r}: use 'arm', 'base' or 'body'")
     robot = world.robot
-    joints = robot.arm_joints if group == "arm" else robot.base_joints
+    joints = {"arm": robot.arm_joints, "base": robot.base_joints, "body": robot.base_joints + robot.arm_joints}[group]
     bodies = dict(world.bodies)
     bodies["robot"] = robot.body
     pairs = []

@@ -10,7 +10,10 @@ the contact events in physics. Steps:
 - :class:`Open`: open the fingers to a width (instant before a grasp, timed in physics at release);
 - :class:`Close`: close the fingers on an object in physics until both touch it;
 - :class:`Attach` / :class:`Detach`: the fixed grasp constraint (riders stay friction-held);
-- :class:`Settle`: physics with the robot holding still.
+- :class:`Settle`: physics with the robot holding still;
+- :class:`Together`: a base drive with arm motions during it (kinematic, nothing friction-held on
+  board): each arm motion starts a given time after the drive starts, and its sweep with the
+  moving base was collision-checked as a whole (tamp.skills.alongside).
 
 Each step has a ``phase``: the executor runs a place command's ``"carry"`` steps (the drive to
 where it places) as the task plan's transport action and the rest as its place action.
@@ -80,7 +83,49 @@ class Settle:
     phase: str = "main"
 
 
-Step = Motion | Open | Close | Attach | Detach | Settle
+@dataclass(frozen=True, eq=False)
+class Together:
+    """A drive with arm motions during it: ``arm[k]`` starts ``offsets[k]`` s after ``drive`` starts.
+
+    The arm motions follow each other (each starts after the one before has ended); the last may
+    end after the drive. Replayed kinematically; exported as the drive and, for each arm motion, a
+    motion ``concurrent_with`` it at its offset (tamp.motion.export).
+    """
+
+    drive: Motion
+    arm: tuple[Motion, ...]
+    offsets: tuple[float, ...]
+    phase: str = "main"
+    lead: int = 0  # how many of ``arm`` were planned before the drive (a tuck), the rest after it
+
+    def in_sequence(self) -> tuple[Motion, ...]:
+        """The motions one after another, as planned: also a valid (slower) way to run them."""
+        return (*self.arm[:self.lead], self.drive, *self.arm[self.lead:])
+
+    def __post_init__(self) -> None:
+        if self.drive.group != "base" or any(m.group != "arm" for m in self.arm):
+            raise ValueError("Together: one base drive and arm motions")
+        if len(self.arm) != len(self.offsets) or not self.arm:
+            raise ValueError("Together: one offset per arm motion, at least one arm motion")
+        end = 0.0
+        for m, off in zip(self.arm, self.offsets, strict=True):
+            if off < end - 1e-9:
+                raise ValueError(f"Together: arm motion {m.label!r} starts at {off:.3f} s, before the one "
+                                 f"before it ends ({end:.3f} s)")
+            end = off + m.motion.trajectory.duration
+
+    @property
+    def duration_s(self) -> float:
+        """From the drive's start to the end of whichever ends last."""
+        arm_end = self.offsets[-1] + self.arm[-1].motion.trajectory.duration
+        return max(self.drive.motion.trajectory.duration, arm_end)
+
+    @property
+    def motions(self) -> tuple[Motion, ...]:
+        return (self.drive, *self.arm)
+
+
+Step = Motion | Open | Close | Attach | Detach | Settle | Together
 
 
 @dataclass(frozen=True, eq=False)
@@ -99,8 +144,17 @@ class Command:
 
     @property
     def duration_s(self) -> float:
-        """The planned duration of the timed motions (contact events excluded)."""
-        return float(sum(s.motion.trajectory.duration for s in self.steps if isinstance(s, Motion)))
+        """The planned duration of the timed motions (contact events excluded; motions during a
+        drive count once, in the drive's span)."""
+        return float(sum(s.motion.trajectory.duration if isinstance(s, Motion) else s.duration_s
+                         for s in self.steps if isinstance(s, Motion | Together)))
+
+    def motions(self) -> tuple[Motion, ...]:
+        """Every timed motion, those of a :class:`Together` included, in the order they were planned."""
+        out: list[Motion] = []
+        for s in self.steps:
+            out += [s] if isinstance(s, Motion) else list(s.in_sequence()) if isinstance(s, Together) else []
+        return tuple(out)
 
     def phase(self, name: str) -> tuple[Step, ...]:
         return tuple(s for s in self.steps if s.phase == name)

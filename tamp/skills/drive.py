@@ -1,11 +1,13 @@
 """The drive skill: tuck the arm if it is out (not with friction-held riders on board), then drive
-the base to a pose (planned before moving)."""
+the base to a pose (planned before moving); the tuck runs as the base sets off where the whole-body
+sweep is free (tamp.skills.alongside)."""
 
 from __future__ import annotations
 
 import numpy as np
 
 from tamp.motion.planning import PlanningFailure
+from tamp.skills.alongside import run_alongside
 from tamp.skills.command import KINEMATIC, PHYSICS, Command, Infeasible, Motion
 from tamp.skills.planner import MotionPlanner
 
@@ -28,4 +30,5 @@ def drive(world, mp: MotionPlanner, goal: np.ndarray, label: str) -> Command | I
             m = mp.drive(goal, mp.checker("base"), label, mode)
         except PlanningFailure as exc:
             return Infeasible("drive", f"{label}: {exc.reason}: {exc}", held)
-    return Command("drive", held, tuple(steps + ([m] if m is not None else [])), base=np.asarray(goal, float))
+        steps = run_alongside(world, steps + ([m] if m is not None else []))  # the tuck as the base sets off
+    return Command("drive", held, tuple(steps), base=np.asarray(goal, float))

@@ -2,9 +2,10 @@
 
 Backtracks over base poses x grasps (tamp.skills.candidates, tamp.grasps.grasps_for): a candidate
 is cheap-filtered by IK (pre-grasp, grasp, not on a joint limit, lift) and then planned whole
-inside ``World.saved()``: drive (only when the base must move; with the arm where the last place
-left it when that drive is free, else tucked first; without a drive the arm goes straight from
-there), open, transit to the pre-grasp, approach, close, attach, lift. With ``then`` (a callable planning the next command from the lifted state, e.g. the place
+inside ``World.saved()``: open, drive (only when the base must move; with the arm where the last
+place left it when that drive is free, else tucked first; without a drive the arm goes straight
+from there), transit to the pre-grasp (the tuck and the transit run during the drive where their
+whole-body sweep is free: tamp.skills.alongside), approach, close, attach, lift. With ``then`` (a callable planning the next command from the lifted state, e.g. the place
 that follows), the candidate counts only if that command is feasible too, so a pick never starts
 when its object cannot then be put where the plan wants it; ``then`` runs first (from the lifted
 state set kinematically), and a grasp after which it failed is not tried from other bases. Nothing moves; the world is left as
@@ -20,6 +21,7 @@ import numpy as np
 
 from tamp.grasps import Grasp, grasps_for
 from tamp.motion.planning import PlanningFailure
+from tamp.skills.alongside import run_alongside
 from tamp.skills.candidates import LIFT, base_candidates, lifted, on_a_limit, same_base
 from tamp.skills.command import KINEMATIC, PHYSICS, Attach, Close, Command, Infeasible, Open
 from tamp.skills.drive import tuck
@@ -140,9 +142,9 @@ def _plan(world, mp: MotionPlanner, oid: str, riders, support: str, base, g, q_p
     stage = "drive"
     stays = same_base(base, world.robot.base_pose())
     try:  # the arm stays out (where the last place left it) when the base need not move
-        steps = [] if stays else _drive_to(world, mp, base, oid)
-        world.set_robot(gripper=g.width)
-        steps.append(Open(g.width, f"open for {g.name}"))
+        world.set_robot(gripper=g.width)  # the fingers open first, so the arm can set off during the drive
+        steps = [Open(g.width, f"open for {g.name}")]
+        steps += [] if stays else _drive_to(world, mp, base, oid)
         stage = "transit"
         try:
             steps.append(mp.arm_to(q_pre, mp.checker(), "transit", f"pre-grasp {oid} ({g.name})"))
@@ -152,6 +154,7 @@ def _plan(world, mp: MotionPlanner, oid: str, riders, support: str, base, g, q_p
             # no way found from where the last place (or an arm-out drive) left the arm: by way of home
             steps += tuck(world, mp, f"tuck before the pre-grasp of {oid}")
             steps.append(mp.arm_to(q_pre, mp.checker(), "transit", f"pre-grasp {oid} ({g.name})"))
+        steps = run_alongside(world, steps)
         stage = "approach"
         steps.append(mp.arm_line(tcp, mp.checker(allowed=[("robot", oid)]), "approach", f"approach {oid}"))
         steps.append(Close(oid, f"grasp {oid}"))

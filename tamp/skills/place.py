@@ -9,9 +9,11 @@ is, then stepped back from the furniture, the current one, the standing poses ne
 place yaws (``yaws``); with friction-held riders only bases where the hand moves at most
 ``RIDER_TRANSFER`` relative to the base, the yaw that keeps the wrist first; each IK-feasible
 candidate is planned whole inside ``World.saved()``: drive (arm as it is, or tucked when the
-lifted arm would sweep over the table), transfer above the place pose, lower, detach, open to the
-widest free width, settle, retreat back along the approach, transit home. The drive (and its
-tuck) are the command's "carry" phase.
+lifted arm would sweep over the table), transfer above the place pose (during the drive where the
+whole-body sweep is free: tamp.skills.alongside), lower, detach, open to the
+widest free width, settle, retreat back along the approach, and (in the cabinet) transit home. The
+drive (and its tuck) are the command's "carry" phase, the tuck home its "home" phase (a drive back
+that follows tucks as it sets off instead: tamp.skills.alongside).
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ import numpy as np
 from robots.kinematics import rot_z, shoulder_distance, transform, yaw_of
 from tamp.grasps import APPROACH_DISTANCE, RELEASE_MIN_OPENING
 from tamp.motion.planning import PlanningFailure
+from tamp.skills.alongside import run_alongside
 from tamp.skills.candidates import LIFT, REACH, base_candidates, lifted, unique
 from tamp.skills.command import KINEMATIC, PHYSICS, Command, Detach, Infeasible, Open, Settle
 from tamp.skills.drive import tuck
@@ -32,6 +35,7 @@ SETTLE_S = 0.4  # s of physics after each release
 MATCHED_BACKOFFS = (0.0, 0.05, 0.10, 0.15, 0.20, 0.30)  # m: the matched base, then stepped back from the furniture
 RIDER_TRANSFER = 0.6  # m: with riders on board, the farthest the hand may move relative to the base (its timing keeps them: MotionPlanner._rider_timed)
 CARRY = "carry"
+HOME = "home"  # the phase of the tuck after a place in the cabinet: a drive back that follows can run it instead
 NEIGHBOUR_CLEARANCE = 0.008  # m a placed object keeps from other objects on the table or in the cabinet
 CARRY_CLEARANCE = 0.015  # m a carried object keeps from the objects it passes (a 3-high stack lifted 10 cm
 # swept a 10 cm mug off the table end with a touching-only check: generated scene n15 H4 seed 9427),
@@ -142,6 +146,7 @@ def _plan(world, mp: MotionPlanner, oid: str, support: str, base, q_pre, tcp, op
         stage = "transfer"
         steps.append(mp.arm_to(q_pre, mp.checker(held_clearance=above_gap if physics else 0.0), "transfer",
                                f"above the place of {oid}", mode))
+        steps = run_alongside(world, steps, held_clearance=CARRY_CLEARANCE)  # kinematic carries only
         stage = "lower"
         steps.append(mp.arm_line(tcp, mp.checker(allowed=[(oid, support)],
                                                  held_clearance=LOWER_CLEARANCE if physics else 0.0),
@@ -156,7 +161,7 @@ def _plan(world, mp: MotionPlanner, oid: str, support: str, base, q_pre, tcp, op
         steps.append(mp.arm_line(back, mp.checker(allowed=[("robot", oid)]), "retreat", f"retreat from {oid}"))
         if home:
             stage = "home"
-            steps += tuck(world, mp, f"home after placing {oid}")
+            steps += tuck(world, mp, f"home after placing {oid}", phase=HOME)
     except PlanningFailure as exc:
         why[f"{stage}: {exc.reason}"] += 1
         return None

@@ -7,7 +7,7 @@ import json
 import numpy as np
 import pytest
 
-from tamp.execution.report import ExecutionReport, load_report
+from tamp.execution.report import ExecutionReport, load_report, step_starts
 from tamp.execution.runner import RunOptions, execute_scene, plan_scene
 from tamp.motion.trajectory_file import check_trajectory_file
 
@@ -51,7 +51,8 @@ def test_no_arm_motion_goes_home_and_straight_back_out(run):
     assert homes
     for k in homes:
         nxt = motions[k + 1] if k + 1 < len(motions) else None
-        assert nxt is None or nxt.kind == "base", (motions[k].label, nxt.label)
+        during_a_drive = motions[k].offset_s is not None  # recorded after the drive it ran alongside
+        assert nxt is None or nxt.kind == "base" or during_a_drive, (motions[k].label, nxt.label)
     stacks = [a for a in report.actions if a.kind == "stack"]
     assert not any(s.label.startswith("home after") for a in stacks for s in a.steps)
     for a in stacks:  # each stack is built from one standing pose: no drive between grasp and place
@@ -73,7 +74,7 @@ def test_executed_durations_are_positive_and_match_the_exports(run):
     events = manifest["events"]
     for a in report.actions:
         assert a.executed_s > 0
-        assert a.executed_s == pytest.approx(sum(s.duration_s for s in a.steps), abs=1e-9)
+        assert a.executed_s == pytest.approx(step_starts(a.steps)[1], abs=1e-9)  # overlaps counted once
         for s in a.steps:
             if s.export_index is None:
                 assert s.kind in ("gripper", "settle")
@@ -81,6 +82,12 @@ def test_executed_durations_are_positive_and_match_the_exports(run):
             ev = events[s.export_index]
             assert ev["duration"] == pytest.approx(s.duration_s, abs=1e-12)
             assert ev["timing"] == s.timing
+            assert ev.get("offset_s") == s.offset_s  # an arm motion during a drive is exported as one
+            if s.offset_s is not None:
+                assert events[ev["concurrent_with"]]["type"] == "base_trajectory"
+    alongside = [s for a in report.actions for s in a.steps if s.offset_s is not None]
+    assert alongside  # arm motions ran during drives, and the actions took less than their steps' sum
+    assert report.executed_total_s < sum(s.duration_s for a in report.actions for s in a.steps) - 1.0
     arm = [e for e in events if e["type"] == "arm_trajectory"]
     assert arm and all(e["timing"] in ("blended", "stop_at_waypoints") for e in arm)
     for e in arm:  # every exported arm trajectory reads back with its duration and passes the validator

@@ -149,3 +149,21 @@ def test_a_csv_only_export_cannot_be_re_timed_again(exported_run, tmp_path, caps
     assert code == 2 and "needs the motion's JSON file" in err and not (tmp_path / "d").exists()
     assert not any(p.name.startswith(".d.partial") for p in tmp_path.iterdir())
     assert math.isfinite(check_run(tmp_path / "c").motion_seconds)
+
+
+def test_motions_during_a_drive_keep_their_share_of_it_when_re_timed(exported_run, quarter):
+    """A run exported with arm motions during drives (``concurrent_with`` + ``offset_s``) keeps
+    each at the same share of its drive at quarter speed (about four times its offset), and the
+    slow run still checks out."""
+    before, after = motions(exported_run), motions(quarter)
+    by_index = {e["index"]: (b_, e) for b_, e in zip(before, after, strict=True)}
+    pairs = [(b, a) for b, a in zip(before, after, strict=True) if "concurrent_with" in b]
+    assert pairs, "the run has no arm motion during a drive"
+    for b, a in pairs:
+        assert a["concurrent_with"] == b["concurrent_with"]
+        drive_b, drive_a = by_index[b["concurrent_with"]]
+        stretch = drive_a["duration"] / drive_b["duration"]
+        assert stretch == pytest.approx(4, rel=0.05) or "re-timed with stops" in drive_a["fallback_reason"]
+        assert a["offset_s"] == pytest.approx(stretch * b["offset_s"], abs=0.005) or a["offset_s"] > stretch * b["offset_s"], a["json"]
+    summary = check_run(quarter)
+    assert summary.ok and summary.program_seconds < summary.motion_seconds

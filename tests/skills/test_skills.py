@@ -130,7 +130,7 @@ def test_a_carry_blocked_with_the_arm_out_takes_the_faster_of_a_sampled_way_roun
         monkeypatch.setattr(Planner, "drive", drive)
         got = place(world, mp, target, "table", "table", open_width=cmd.grasp.width, yaws=[0.0, np.pi / 2])
         assert isinstance(got, Command), got
-        return [st for st in got.steps if isinstance(st, Motion)], planned
+        return list(got.motions()), planned  # as planned (a tuck and a transfer may run during the drive)
 
     steps, planned = carry_with(blocked={(True, True)})  # no way with the arm out
     assert [st.label for st in steps[:2]] == ["tuck cup_0 before carrying it", "carry cup_0 to table (arm tucked)"]
@@ -282,7 +282,7 @@ def test_a_pick_that_drives_keeps_the_arm_out_when_that_drive_is_free_else_tucks
         world.set_robot(base=start)
         cmd = pick(world, mp, "cup_0", bases=[elsewhere])
     assert cmd, cmd.message()
-    motions = [s for s in cmd.steps if hasattr(s, "motion")]
+    motions = cmd.motions()
     assert motions[0].group == "base" and motions[0].label == "drive to cup_0 (arm out)"
     np.testing.assert_allclose(motions[0].motion.trajectory.q[0], start)
 
@@ -298,8 +298,37 @@ def test_a_pick_that_drives_keeps_the_arm_out_when_that_drive_is_free_else_tucks
         world.set_robot(arm=out_there)
         cmd = pick(world, mp, "cup_0", bases=[elsewhere])
     assert cmd, cmd.message()
-    labels = [s.label for s in cmd.steps if hasattr(s, "motion")]
+    labels = [m.label for m in cmd.motions()]
     assert labels[0] == "tuck before driving to cup_0" and labels[1] == "drive to cup_0"
+
+
+def test_a_pick_that_drives_moves_the_arm_during_the_drive_where_the_sweep_is_free(far_world):
+    """The transit to the pre-grasp runs during the drive (ending with it) when the base and arm
+    together touch nothing; every 5 ms of the overlap is free on an independent collision query,
+    and the command is that much shorter than its motions one after another."""
+    import numpy as np
+
+    from tamp.motion.world_adapter import is_collision_free
+    from tamp.skills.command import Together
+
+    world = far_world
+    mp = MotionPlanner(world)
+    elsewhere = world.robot.base_pose() + np.array([0.25, 0.0, 0.0])
+    with world.saved():
+        cmd = pick(world, mp, "cup_0", bases=[elsewhere])
+        assert cmd, cmd.message()
+        merged = [s for s in cmd.steps if isinstance(s, Together)]
+        assert len(merged) == 1 and merged[0].arm[-1].label.startswith("pre-grasp cup_0")
+        t = merged[0]
+        drive, transit = t.drive.motion.trajectory, t.arm[-1].motion.trajectory
+        assert t.offsets[-1] == pytest.approx(max(0.0, drive.duration - transit.duration), abs=2e-3)
+        start = int(round(t.offsets[-1] / drive.dt))
+        for k in range(0, transit.samples, 5):
+            base = drive.q[min(start + k, drive.samples - 1)]
+            assert is_collision_free(world, base=base, arm=transit.q[k], gripper=cmd.grasp.width), \
+                f"sample {k} of the overlap collides"
+        in_sequence = sum(m.motion.trajectory.duration for m in cmd.motions())
+        assert cmd.duration_s == pytest.approx(in_sequence - min(drive.duration, transit.duration), abs=2e-3)
 
 
 def test_an_object_at_the_table_edge_is_picked_from_a_pose_stepped_back():
