@@ -8,7 +8,10 @@ executes it (tamp.execution.motion_steps) and runs its physics checks:
 - ``grasp_stack a``: pick a with its riders (friction-held) where a feasible place in its slot follows;
 - ``transport``: the place-in-slot command, planned from the real state; its carry phase (the drive)
   is executed here, the rest is the plan's next action, ``place``;
-- ``return``: drive back to the table, facing the next object to pick.
+- ``return``: drive back to the table: where possible, the next action's pick is planned from the
+  cabinet and its reach phase (drive to its standing pose, transit to the pre-grasp) run here, and
+  that command is handed to the next action (no drive to a pose facing the object and then another);
+  else to a pose facing the next object to pick.
 
 A skill that finds no command raises :class:`SkillFailure` before anything moved (or, for a place,
 with the object still held); the task layer (tamp.execution.feedback) answers it.
@@ -26,9 +29,12 @@ from tamp.execution.motion_steps import ExecutionError, StepRunner
 from tamp.execution.report import CheckRecord
 from tamp.grasps import place_on_object, place_on_surface
 from tamp.skills import Command, Infeasible, MotionPlanner, drive, pick, place
-from tamp.skills.candidates import aligned_yaws, shared_bases
+from tamp.skills.candidates import aligned_yaws, base_candidates, shared_bases
+from tamp.skills.pick import REACH
 from tamp.skills.place import CARRY, HOME, NEIGHBOUR
 from tamp.task_plan import Action
+
+MAIN = "main"
 
 ROUND = ("disc", "bowl", "pot", "cup", "lid")
 # m off a slot's centre a place is tried at when a neighbour is too close to the centre (the final
@@ -98,13 +104,23 @@ class ActionExecutor:
                      label="back on the table")
 
     # --- running commands ---------------------------------------------------------------------
-    def _pick(self, kind: str, oid: str, riders=(), support: str = "table", then=None, bases=None) -> Command:
+    def _plan_pick(self, oid: str, riders=(), support: str = "table", then=None, bases=None) -> Command | Infeasible:
         avoid = self.avoid.get(oid)
-        cmd = pick(self.world, self.mp, oid, riders=tuple(riders), support=support, then=then, bases=bases,
-                   grasp_filter=(lambda g: g.name not in avoid) if avoid else None)
-        if not cmd:
-            raise SkillFailure(kind, cmd)
-        self.steps.execute(cmd)
+        return pick(self.world, self.mp, oid, riders=tuple(riders), support=support, then=then, bases=bases,
+                    grasp_filter=(lambda g: g.name not in avoid) if avoid else None)
+
+    def _pick(self, kind: str, oid: str, riders=(), support: str = "table", then=None, bases=None,
+              reached: Command | None = None) -> Command:
+        """Plan and execute a pick; ``reached``: a pick of ``oid`` whose reach phase already ran (the
+        drive back to the table ran it), of which only the rest is executed."""
+        if reached is not None:
+            self.steps.execute(reached, MAIN)
+            cmd = reached
+        else:
+            cmd = self._plan_pick(oid, riders, support, then, bases)
+            if not cmd:
+                raise SkillFailure(kind, cmd)
+            self.steps.execute(cmd)
         self.open_width, self.held_grasp = cmd.grasp.width, cmd.grasp.name
         return cmd
 
@@ -120,17 +136,40 @@ class ActionExecutor:
         return checks
 
     # --- the task plan's actions --------------------------------------------------------------
-    def stack(self, action: Action) -> list[CheckRecord]:
+    def _stack_pick(self, action: Action, near=None) -> Command | Infeasible:
+        """The pick a stack action starts with, planned from the state now; standing poses ordered
+        by the driving they cost from ``near`` (default: where the base stands)."""
         oid, below = action.objects[0], action.target
         w = self.world
-        bases = shared_bases(w, w.object_pose(oid)[:2, 3], w.object_pose(below)[:2, 3], w.robot.base_pose())
-        self._pick("stack", oid, then=lambda: self.place_on(oid, below, LOOK_AHEAD_BASES), bases=bases)
+        near = w.robot.base_pose() if near is None else near
+        bases = shared_bases(w, w.object_pose(oid)[:2, 3], w.object_pose(below)[:2, 3], near)
+        return self._plan_pick(oid, then=lambda: self.place_on(oid, below, LOOK_AHEAD_BASES), bases=bases)
+
+    def stack(self, action: Action, reached: Command | None = None) -> list[CheckRecord]:
+        """Pick ``b`` (the rest of ``reached`` when the drive back ran its reach phase) and put it on ``a``."""
+        oid, below = action.objects[0], action.target
+        if reached is None:
+            cmd = self._stack_pick(action)
+            if not cmd:
+                raise SkillFailure("stack", cmd)
+            reached = cmd
+            self.steps.execute(cmd, REACH)
+        self._pick("stack", oid, reached=reached)
         cmd = self.place_on(oid, below)  # from the measured grasp
         if not cmd:
             raise SkillFailure("stack", cmd, holding=True)
         return self._put_down(cmd)
 
-    def grasp_stack(self, action: Action, xy) -> list[CheckRecord]:
+    def _grasp_stack_pick(self, action: Action, xy, near) -> Command | Infeasible:
+        """The pick a grasp_stack action starts with (its slot at ``xy``), planned from the state now,
+        standing poses nearest ``near`` first."""
+        bottom, riders = action.objects[0], list(action.objects[1:])
+        bases = base_candidates(self.world, self.world.object_pose(bottom)[:2, 3], "table", near)
+        return self._plan_pick(bottom, riders, then=lambda: self.place_in_slot(bottom, xy, LOOK_AHEAD_BASES),
+                               bases=bases)
+
+    def grasp_stack(self, action: Action, xy, reached: Command | None = None) -> list[CheckRecord]:
+        """Pick the stack on ``a`` (the rest of ``reached`` when the drive back ran its reach phase)."""
         w = self.world
         bottom, riders = action.objects[0], list(action.objects[1:])
         if riders:
@@ -140,7 +179,10 @@ class ActionExecutor:
             if found != set(riders):
                 raise ExecutionError("grasp_stack", bottom, f"the stack on {bottom} is {sorted(found)}, "
                                      f"the plan expects {sorted(riders)}")
-        self._pick("grasp_stack", bottom, riders, then=lambda: self.place_in_slot(bottom, xy, LOOK_AHEAD_BASES))
+        if reached is None:
+            self._pick("grasp_stack", bottom, riders, then=lambda: self.place_in_slot(bottom, xy, LOOK_AHEAD_BASES))
+        else:
+            self._pick("grasp_stack", bottom, riders, reached=reached)
         return stack_intact_records(w, rider_poses(w), "the lift") if riders else []
 
     def transport(self, action: Action, xy) -> tuple[list[CheckRecord], Command]:
@@ -162,9 +204,21 @@ class ActionExecutor:
         (``tuck_home``) home; without it the arm stays out for the drive back to tuck on its way."""
         return self._put_down(cmd, ("main", HOME) if tuck_home else "main")
 
-    def go_back(self, upcoming: str | None) -> list[CheckRecord]:
-        """Drive back to the table: facing ``upcoming`` (the next object the plan picks) from the
-        cabinet's side of the table when that pose is free, else to the robot's start pose."""
+    def go_back_to_pick(self, action: Action, xy=None) -> Command | None:
+        """Drive back to the table as the start of ``action``'s pick (a stack, or a grasp_stack
+        with its slot at ``xy``): that pick is planned from here and its reach phase (drive to its
+        standing pose with the arm on its way to the pre-grasp) executed; returns the command for
+        ``action`` to finish, or None (nothing moved) when no such pick is feasible from here."""
+        near = self._return_goals(action.objects[0])[0]  # the poses chosen as a plain drive back would have
+        cmd = self._stack_pick(action, near) if action.kind == "stack" else self._grasp_stack_pick(action, xy, near)
+        if not cmd:
+            return None
+        self.steps.execute(cmd, REACH)
+        return cmd
+
+    def _return_goals(self, upcoming: str | None) -> list[np.ndarray]:
+        """Where a drive back stops: facing ``upcoming`` from the cabinet's side of the table (up to
+        three poses), then the robot's start pose."""
         w = self.world
         goals = []
         if upcoming is not None:
@@ -173,7 +227,13 @@ class ActionExecutor:
             poses = w.base_poses_near(w.object_pose(upcoming)[:2, 3], "table")
             goals = sorted(poses, key=lambda p: 0 if np.sign(p[1] - table_y) == toward and
                            abs(p[0] - w.layout.table.center[0]) <= w.layout.table.size[0] / 2 else 1)[:3]
-        goals.append(np.asarray(w.layout.robot_start, dtype=float))
+        return [*goals, np.asarray(w.layout.robot_start, dtype=float)]
+
+    def go_back(self, upcoming: str | None) -> list[CheckRecord]:
+        """Drive back to the table: facing ``upcoming`` (the next object the plan picks) from the
+        cabinet's side of the table when that pose is free, else to the robot's start pose."""
+        w = self.world
+        goals = self._return_goals(upcoming)
         last = None
         for goal in goals:
             cmd = drive(w, self.mp, goal, "return to the table")

@@ -38,7 +38,7 @@ from tamp.execution.checks import bystander_records
 from tamp.execution.motion_steps import ExecutionError
 from tamp.execution.replanning import SlotBook, finishing_actions, regroup
 from tamp.execution.report import ActionRecord, CheckRecord, Failure, Replan
-from tamp.skills import Infeasible
+from tamp.skills import Command, Infeasible
 from tamp.task_plan import Action
 
 SLOT_TRIES = 3  # alternative slots tried when a stack's place in its slot is infeasible
@@ -131,6 +131,7 @@ class FeedbackLoop:
     def run(self, actions: list[Action]) -> RunState:
         queue = list(actions)
         carry = None  # the place command the last transport started
+        reached = None  # (slot key or None, the pick command) whose reach phase the last return ran
         while queue or self.deferred:
             if not queue:  # everything else is delivered: retry what was deferred
                 retry = sorted(self.deferred)
@@ -146,9 +147,9 @@ class FeedbackLoop:
                 self.progress(action)
             try:
                 if action.kind == "stack":
-                    checks = self.ex.stack(action)
+                    checks = self.ex.stack(action, reached[1] if reached else None)
                 elif action.kind == "grasp_stack":
-                    checks = self._grasp_stack(action, index, self._reserved(queue))
+                    checks = self._grasp_stack(action, index, self._reserved(queue), reached)
                 elif action.kind == "transport":
                     checks, carry = self._transport(action, index, self._reserved(queue))
                 elif action.kind == "place":
@@ -160,9 +161,12 @@ class FeedbackLoop:
                     self.state.slot_xy[bottom] = tuple(self.slots.slots[key])
                     self.group_base = max(self.group_base, action.group + 1)
                 else:
-                    upcoming = next((b.objects[0] for b in queue if b.kind in ("stack", "grasp_stack")), None)
-                    checks = self.ex.go_back(upcoming)
+                    reached = self._go_back(queue)
+                    checks = []
+                if action.kind != "return":
+                    reached = None
             except SkillFailure as f:
+                reached = None
                 self._record(index, action, start, False, self._bystanders(before, action, index), replanned=True)
                 try:
                     queue = self._answer(f, action, queue, index)
@@ -174,6 +178,7 @@ class FeedbackLoop:
                                               exc.stage, exc.reason), queue)
                 continue
             except ExecutionError as exc:
+                reached = None
                 self._record(index, action, start, False)
                 return self._stop(Failure(index, action.kind, exc.object_id or (action.objects[0] if action.objects else ""),
                                           exc.stage, exc.reason), queue)
@@ -233,12 +238,33 @@ class FeedbackLoop:
         why = last.infeasible.message() if last is not None else f"slot_{bottom} is taken"
         self._note(index, trigger, action.objects, why, "another_slot", f"slot_{key} instead of slot_{bottom}")
 
-    def _grasp_stack(self, action: Action, index: int, reserved: set[str]) -> list[CheckRecord]:
+    def _go_back(self, queue: list[Action]) -> tuple[str | None, Command] | None:
+        """The return: as the start of the next action's pick when that is a stack or grasp_stack
+        (for a grasp_stack, with the look-ahead to its first slot choice) and feasible from here;
+        else a drive facing the next object to pick. Returns (slot key, command) of a started pick."""
+        nxt = queue[0] if queue else None
+        if nxt is not None and nxt.kind in ("stack", "grasp_stack"):
+            key = None
+            if nxt.kind == "grasp_stack":
+                keys = self.slots.choices(nxt.objects[0], 1, self._reserved(queue))
+                key = keys[0] if keys else None
+            if nxt.kind == "stack" or key is not None:
+                cmd = self.ex.go_back_to_pick(nxt, None if key is None else self.slots.slots[key])
+                if cmd is not None:
+                    return key, cmd
+        upcoming = next((b.objects[0] for b in queue if b.kind in ("stack", "grasp_stack")), None)
+        self.ex.go_back(upcoming)
+        return None
+
+    def _grasp_stack(self, action: Action, index: int, reserved: set[str],
+                     reached: tuple[str | None, Command] | None = None) -> list[CheckRecord]:
+        """The grasp_stack, trying slots in turn (the one a return's started pick looked ahead to first)."""
         bottom = action.objects[0]
         last = None
         for key in self.slots.choices(bottom, 1 + SLOT_TRIES, reserved):
             try:
-                checks = self.ex.grasp_stack(action, self.slots.slots[key])
+                started = reached[1] if reached is not None and reached[0] == key else None
+                checks = self.ex.grasp_stack(action, self.slots.slots[key], started)
             except SkillFailure as f:
                 last = f
                 continue

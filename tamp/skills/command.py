@@ -16,7 +16,9 @@ the contact events in physics. Steps:
   moving base was collision-checked as a whole (tamp.skills.alongside).
 
 Each step has a ``phase``: the executor runs a place command's ``"carry"`` steps (the drive to
-where it places) as the task plan's transport action and the rest as its place action.
+where it places) as the task plan's transport action and the rest as its place action, and may run
+a pick command's ``"reach"`` steps (open, drive, transit to the pre-grasp) as the drive back to the
+table before it, the rest as the pick's own action.
 """
 
 from __future__ import annotations

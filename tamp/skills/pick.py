@@ -16,6 +16,7 @@ from __future__ import annotations
 
 from collections import Counter
 from collections.abc import Callable
+from dataclasses import replace
 
 import numpy as np
 
@@ -28,6 +29,7 @@ from tamp.skills.drive import tuck
 from tamp.skills.planner import MotionPlanner
 
 Then = Callable[[], "Command | Infeasible"]
+REACH = "reach"  # the phase up to the pre-grasp (open, drive, transit): a drive back to the table may run it
 THEN_TRIES = 2  # grasps per family whose follow-on command is searched before the family is dropped
 
 
@@ -154,7 +156,7 @@ def _plan(world, mp: MotionPlanner, oid: str, riders, support: str, base, g, q_p
             # no way found from where the last place (or an arm-out drive) left the arm: by way of home
             steps += tuck(world, mp, f"tuck before the pre-grasp of {oid}")
             steps.append(mp.arm_to(q_pre, mp.checker(), "transit", f"pre-grasp {oid} ({g.name})"))
-        steps = run_alongside(world, steps)
+        steps = [replace(st, phase=REACH) for st in run_alongside(world, steps)]
         stage = "approach"
         steps.append(mp.arm_line(tcp, mp.checker(allowed=[("robot", oid)]), "approach", f"approach {oid}"))
         steps.append(Close(oid, f"grasp {oid}"))

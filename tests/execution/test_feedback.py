@@ -69,8 +69,8 @@ def test_an_object_that_slides_off_its_support_after_release_is_recovered_and_th
     real_stack = actions.ActionExecutor.stack
     pushed: list[str] = []
 
-    def stack_then_slide(self, action):
-        checks = real_stack(self, action)
+    def stack_then_slide(self, action, reached=None):
+        checks = real_stack(self, action, reached)
         if pushed:
             return checks
         oid = action.objects[0]
@@ -183,8 +183,8 @@ def test_an_object_knocked_away_by_an_action_that_does_not_handle_it_is_named(mo
     real_grasp = actions.ActionExecutor.grasp_stack
     knocked: list[str] = []
 
-    def grasp_and_knock(self, action, xy):
-        checks = real_grasp(self, action, xy)
+    def grasp_and_knock(self, action, xy, reached=None):
+        checks = real_grasp(self, action, xy, reached)
         if not knocked:
             w = self.world
             oid = max((o for o in w.objects if o not in action.objects), default=None)
@@ -210,3 +210,27 @@ def test_an_object_knocked_away_by_an_action_that_does_not_handle_it_is_named(mo
     rest = sorted(o for g in report.groups for o in g)
     assert rest == sorted(o for o in scene.ids if o != oid)
     assert np.all([c.ok for c in report.final_checks])
+
+
+def test_a_drive_back_that_cannot_start_the_next_pick_drives_to_face_it_instead(monkeypatch):
+    """Fault injection: no pick is feasible from the cabinet (as when every standing pose of the
+    next object is blocked from there). The return is then a plain drive back to the table, and
+    the next action plans its pick itself; the run still delivers everything."""
+    from tamp.execution import actions
+
+    tried: list[str] = []
+
+    def nothing_from_here(self, action, xy=None):
+        tried.append(action.objects[0])
+        return None
+
+    monkeypatch.setattr(actions.ActionExecutor, "go_back_to_pick", nothing_from_here)
+    scene = sim_scene(["saucer", "cup", "mug"])
+    report = execute_scene(scene, RunOptions(method="standard", progress=False))
+    assert report.success, [f.message() for f in report.failures]
+    acts = report.actions
+    returns = [(a, b) for a, b in zip(acts, acts[1:], strict=False) if a.kind == "return"]
+    assert returns and len(tried) == len(returns)
+    for ret, nxt in returns:
+        assert [s.kind for s in ret.steps if s.offset_s is None] == ["base"]  # the drive (a tuck during it)
+        assert any(s.label.startswith(f"pre-grasp {nxt.objects[0]}") for s in nxt.steps)

@@ -139,3 +139,20 @@ def test_report_round_trips_through_json(run, tmp_path):
     path = save_report(report, tmp_path / "r.json")
     assert load_report(path).deterministic_dict() == report.deterministic_dict()
     assert np.isfinite(report.to_dict()["totals"]["ratio"])
+
+
+def test_the_drive_back_starts_the_next_pick(run):
+    """A return followed by a pick drives straight to that pick's standing pose, the arm on its
+    way to the pre-grasp during the drive; the pick's own action then starts at its approach."""
+    _, report, _ = run
+    acts = report.actions
+    pairs = [(a, b) for a, b in zip(acts, acts[1:], strict=False)
+             if a.kind == "return" and b.kind in ("stack", "grasp_stack")]
+    assert pairs
+    for ret, nxt in pairs:
+        oid = nxt.objects[0]
+        kinds = {s.kind for s in ret.steps}
+        transit = [s for s in ret.steps if s.label.startswith(f"pre-grasp {oid}")]
+        assert "base" in kinds and len(transit) == 1 and transit[0].offset_s is not None, [s.label for s in ret.steps]
+        first = next(s for s in nxt.steps if s.export_index is not None)
+        assert (first.kind, first.label) == ("approach", f"approach {oid}")
