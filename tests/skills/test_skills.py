@@ -46,6 +46,25 @@ def far_world():
         yield world
 
 
+@pytest.fixture
+def hold(far_world):
+    """``hold(oid, mp)``: pick ``oid`` in ``far_world`` for real (executed) and return the pick's
+    command; after the test the world is put back as it was (released first if still held)."""
+    world = far_world
+    snap0 = world.snapshot()
+
+    def pick_up(oid: str, mp) -> Command:
+        cmd = pick(world, mp, oid)
+        assert isinstance(cmd, Command), cmd
+        StepRunner(world).execute(cmd)
+        return cmd
+
+    yield pick_up
+    if world.grasp is not None:
+        world.detach()
+    world.restore(snap0)
+
+
 def test_infeasible_pick_leaves_the_world_as_it_was(far_world):
     world = far_world
     mp = MotionPlanner(world)
@@ -58,15 +77,12 @@ def test_infeasible_pick_leaves_the_world_as_it_was(far_world):
     assert _state(world) == before
 
 
-def test_infeasible_place_while_holding_leaves_grasp_and_world_as_they_were(far_world):
+def test_infeasible_place_while_holding_leaves_grasp_and_world_as_they_were(far_world, hold):
     world = far_world
     mp = MotionPlanner(world)
-    snap0 = world.snapshot()
-    cmd = pick(world, mp, "cup_0")
-    assert isinstance(cmd, Command), cmd
+    cmd = hold("cup_0", mp)
     kinds = [type(s) for s in cmd.steps]
     assert Close in kinds and Attach in kinds and isinstance(cmd.steps[-1], Motion)
-    StepRunner(world).execute(cmd)
     assert world.grasp is not None and world.grasp.object_id == "cup_0"
     world.collision_mode("query")
     before = _state(world, held_tol=True)
@@ -74,8 +90,6 @@ def test_infeasible_place_while_holding_leaves_grasp_and_world_as_they_were(far_
     out = place(world, mp, target, "bowl_0", "table", open_width=cmd.grasp.width, yaws=[0.0, np.pi / 2])
     assert isinstance(out, Infeasible), out
     assert _state(world, held_tol=True) == before  # the same constraint, offsets, joints, object poses
-    world.detach()
-    world.restore(snap0)
 
 
 def test_a_feasible_command_is_planned_without_moving_anything(far_world):
@@ -93,7 +107,7 @@ def test_a_feasible_command_is_planned_without_moving_anything(far_world):
     np.testing.assert_allclose(d.steps[-1].motion.trajectory.q[-1], goal, atol=1e-9)
 
 
-def test_the_hand_backs_off_a_release_in_physics_while_the_object_settles(far_world):
+def test_the_hand_backs_off_a_release_in_physics_while_the_object_settles(far_world, hold):
     """After the release the retreat runs in physics (what was let go settles meanwhile) and only the
     rest of SETTLE_S follows as a settle of its own; the cup so placed rests where it was put."""
     from tamp.execution.checks import rest_record
@@ -103,31 +117,24 @@ def test_the_hand_backs_off_a_release_in_physics_while_the_object_settles(far_wo
 
     world = far_world
     mp = MotionPlanner(world)
-    snap0 = world.snapshot()
-    try:
-        cmd = pick(world, mp, "cup_0")
-        assert isinstance(cmd, Command), cmd
-        runner = StepRunner(world)
-        runner.execute(cmd)
-        t = world.layout.table
-        target = place_on_surface(t.center[0] + 0.6, t.center[1] - t.size[1] / 2 + 0.25, t.height)
-        got = place(world, mp, target, "table", "table", open_width=cmd.grasp.width, yaws=[0.0, np.pi / 2])
-        assert isinstance(got, Command), got
-        after = list(got.steps[[isinstance(st, Detach) for st in got.steps].index(True) + 1:])
-        retreat = next(st for st in after if isinstance(st, Motion))
-        assert retreat.label == "retreat from cup_0" and retreat.mode == "physics"
-        settles = [st.seconds for st in after if isinstance(st, Settle)]
-        assert retreat.motion.trajectory.duration + sum(settles) == pytest.approx(SETTLE_S, abs=1e-3) \
-            or (not settles and retreat.motion.trajectory.duration >= SETTLE_S)
-        runner.execute(got)
-        record = rest_record(world, "cup_0", "table", placed=got.place_pose)
-        assert record.ok, record.reasons
-    finally:
-        world.restore(snap0)
+    cmd = hold("cup_0", mp)
+    t = world.layout.table
+    target = place_on_surface(t.center[0] + 0.6, t.center[1] - t.size[1] / 2 + 0.25, t.height)
+    got = place(world, mp, target, "table", "table", open_width=cmd.grasp.width, yaws=[0.0, np.pi / 2])
+    assert isinstance(got, Command), got
+    after = list(got.steps[[isinstance(st, Detach) for st in got.steps].index(True) + 1:])
+    retreat = next(st for st in after if isinstance(st, Motion))
+    assert retreat.label == "retreat from cup_0" and retreat.mode == "physics"
+    settles = [st.seconds for st in after if isinstance(st, Settle)]
+    assert retreat.motion.trajectory.duration + sum(settles) == pytest.approx(SETTLE_S, abs=1e-3) \
+        or (not settles and retreat.motion.trajectory.duration >= SETTLE_S)
+    StepRunner(world).execute(got)
+    record = rest_record(world, "cup_0", "table", placed=got.place_pose)
+    assert record.ok, record.reasons
 
 
 def test_a_carry_blocked_with_the_arm_out_takes_the_faster_of_a_sampled_way_round_and_a_tucked_straight_drive(
-        far_world, monkeypatch):
+        far_world, hold, monkeypatch):
     """A carry along the table whose straight line is blocked with the arm out (a stand-in for the
     objects the lifted arm would sweep over): the command takes whichever of the sampled way round
     (arm out) and the tuck plus straight drive costs less (the tuck counted twice, for the transfer
@@ -138,10 +145,7 @@ def test_a_carry_blocked_with_the_arm_out_takes_the_faster_of_a_sampled_way_roun
 
     world = far_world
     mp = MotionPlanner(world)
-    snap0 = world.snapshot()
-    cmd = pick(world, mp, "cup_0")
-    assert isinstance(cmd, Command), cmd
-    StepRunner(world).execute(cmd)
+    cmd = hold("cup_0", mp)
     real = Planner.drive
     home = world.config.home
     t = world.layout.table
@@ -184,11 +188,9 @@ def test_a_carry_blocked_with_the_arm_out_takes_the_faster_of_a_sampled_way_roun
     tucked = 2 * tucks[0] + [d for out, sample, d in planned if not out][0]
     chosen_tucked = steps[0].group == "arm"
     assert chosen_tucked == (tucked < arm_out)
-    world.detach()
-    world.restore(snap0)
 
 
-def test_a_place_that_would_graze_a_neighbour_is_refused(far_world):
+def test_a_place_that_would_graze_a_neighbour_is_refused(far_world, hold):
     """A touching-only check let a tray slide down a mug's side in its slot and drag it along; the
     place skill keeps NEIGHBOUR_CLEARANCE from other objects on a surface."""
     from tamp.grasps import place_on_surface
@@ -196,30 +198,23 @@ def test_a_place_that_would_graze_a_neighbour_is_refused(far_world):
 
     world = far_world
     mp = MotionPlanner(world)
-    snap0 = world.snapshot()
-    cmd = pick(world, mp, "saucer_0")
-    assert isinstance(cmd, Command), cmd
-    StepRunner(world).execute(cmd)
+    cmd = hold("saucer_0", mp)
     world.collision_mode("query")
     cup = world.object_pose("cup_0")[:2, 3]
     radii = 0.032 + 0.075  # the cup at its foot (it tapers) and the saucer at its rim
     h = world.layout.table.height
-    try:
-        for gap, ok in ((0.003, False), (0.06, True)):
-            assert (gap > NEIGHBOUR_CLEARANCE) is ok
-            outs = []
-            for d in ((1, 0), (-1, 0), (0, 1)):  # beside the cup on three sides
-                target = place_on_surface(cup[0] + d[0] * (radii + gap), cup[1] + d[1] * (radii + gap), h)
-                outs.append(place(world, mp, target, "table", "table", open_width=cmd.grasp.width, yaws=[0.0],
-                                  free_yaw=True))
-            if ok:
-                assert any(outs), [o.message() for o in outs]
-            else:
-                assert not any(outs)
-                assert any("a neighbour within" in r for o in outs for r, _ in o.counts), [o.message() for o in outs]
-    finally:
-        world.detach()
-        world.restore(snap0)
+    for gap, ok in ((0.003, False), (0.06, True)):
+        assert (gap > NEIGHBOUR_CLEARANCE) is ok
+        outs = []
+        for d in ((1, 0), (-1, 0), (0, 1)):  # beside the cup on three sides
+            target = place_on_surface(cup[0] + d[0] * (radii + gap), cup[1] + d[1] * (radii + gap), h)
+            outs.append(place(world, mp, target, "table", "table", open_width=cmd.grasp.width, yaws=[0.0],
+                              free_yaw=True))
+        if ok:
+            assert any(outs), [o.message() for o in outs]
+        else:
+            assert not any(outs)
+            assert any("a neighbour within" in r for o in outs for r, _ in o.counts), [o.message() for o in outs]
 
 
 def test_shared_bases_put_a_pose_that_reaches_pick_and_place_first(far_world):
