@@ -86,8 +86,8 @@ class StepRunner:
 
     # --- recording --------------------------------------------------------------------------
     def _record(self, step: Motion, alongside: tuple[int, float] | None = None) -> None:
-        """Record and keep for export; ``alongside``: (export index of the drive, offset s) of an
-        arm motion run during that drive."""
+        """Record and keep for export; ``alongside``: (export index, offset s) of the motion of the
+        other group this one runs alongside, starting that long after it started."""
         from tamp.motion.export import MotionSegment
 
         tr = step.motion.trajectory
@@ -139,10 +139,15 @@ class StepRunner:
                 self.gif.capture(w, self.clock + k * dt)
         w.set_robot(base=drive.q[-1], arm=arms[-1].q[-1])
         w.command(base=drive.q[-1], arm=arms[-1].q[-1])
-        self._record(step.drive)
-        index = len(self.exports) - 1
-        for m, off in zip(step.arm, step.offsets, strict=True):
-            self._record(m, (index, off))
+        # recorded and exported in planned order (a tuck, the drive, the arm motion after it), so
+        # running the exported events one after another is the plan as it was checked motion by
+        # motion; the drive runs alongside a tuck from its start, the motion after it from its offset
+        if step.lead:
+            self._record(step.arm[0])  # the tuck: the drive starts with it
+        self._record(step.drive, (len(self.exports) - 1, 0.0) if step.lead else None)
+        drive_index = len(self.exports) - 1
+        for m, off in zip(step.arm[step.lead:], step.offsets[step.lead:], strict=True):
+            self._record(m, (drive_index, off))
         self.clock += n * dt
 
     def _replay(self, tr: TimedTrajectory, group: str, mode: str) -> None:

@@ -23,8 +23,9 @@ class StepRecord:
 
     ``kind``: base / transit / transfer / approach / retreat / gripper / settle; ``timing``:
     blended or stop_at_waypoints for motions ("" otherwise); ``mode``: kinematic or physics replay;
-    ``offset_s``: an arm motion run during the drive recorded last before it without an offset,
-    starting this long after that drive started (None: the step starts when all before it ended).
+    ``offset_s``: a motion run alongside one of the other group (an arm motion during a drive, or
+    a drive that starts with the tuck before it), starting this long after the last step recorded
+    without an offset started (None: the step starts when all before it ended).
     """
 
     kind: str

@@ -73,7 +73,9 @@ def load_events(run_dir: str | Path, speed_scale: float = 1.0, accel_scale: floa
     scaled = speed_scale != 1.0 or accel != 1.0
     events: list[Event] = []
     stretch: dict[int, float] = {}  # event index -> re-timed / recorded duration
-    busy: dict[int, float] = {}  # partner index -> where its last concurrent motion ends (s from its start)
+    start_at: dict[int, float] = {}  # motion event -> its start on the re-timed program's clock
+    free_at = {"arm": 0.0, "base": 0.0}  # when each group's last motion ends there
+    clock = 0.0  # when everything so far has ended
     for e in manifest.events:
         if isinstance(e, GripperEntry):
             events.append(e.event)
@@ -88,11 +90,13 @@ def load_events(run_dir: str | Path, speed_scale: float = 1.0, accel_scale: floa
         else:
             timed, lim = as_timed(traj, e.timing), timed_within(traj, robot[e.group])
         stretch[e.index] = timed.duration / traj.duration if traj.duration > 0 else 1.0
-        offset = 0.0
-        if e.concurrent_with is not None:  # the same share of the partner's re-timed span, after the one before
+        offset, start = 0.0, clock
+        if e.concurrent_with is not None:  # the same share of the partner's re-timed span, once its group is free
             j = e.concurrent_with
-            offset = max(round(e.offset_s * stretch.get(j, 1.0) / timed.dt) * timed.dt, busy.get(j, 0.0))
-            busy[j] = offset + timed.duration
+            start = max(start_at[j] + round(e.offset_s * stretch[j] / timed.dt) * timed.dt, free_at[e.group])
+            offset = start - start_at[j]
+        start_at[e.index], free_at[e.group] = start, start + timed.duration
+        clock = max(clock, free_at[e.group])
         events.append(MotionSegment(e.kind, timed, lim, speed_scale, e.label, accel if scaled else None,
                                     e.concurrent_with, offset))
     meta = dict(manifest.metadata)

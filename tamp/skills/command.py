@@ -109,6 +109,8 @@ class Together:
             raise ValueError("Together: one base drive and arm motions")
         if len(self.arm) != len(self.offsets) or not self.arm:
             raise ValueError("Together: one offset per arm motion, at least one arm motion")
+        if self.lead not in (0, 1) or (self.lead and self.offsets[0] != 0.0):
+            raise ValueError("Together: at most one arm motion before the drive (a tuck), starting with it")
         end = 0.0
         for m, off in zip(self.arm, self.offsets, strict=True):
             if off < end - 1e-9:

@@ -51,9 +51,8 @@ def test_no_arm_motion_goes_home_and_straight_back_out(run):
     homes = [k for k, s in enumerate(motions) if s.label.startswith(("home after", "tuck"))]
     assert homes
     for k in homes:
-        nxt = motions[k + 1] if k + 1 < len(motions) else None
-        during_a_drive = motions[k].offset_s is not None  # recorded after the drive it ran alongside
-        assert nxt is None or nxt.kind == "base" or during_a_drive, (motions[k].label, nxt.label)
+        nxt = motions[k + 1] if k + 1 < len(motions) else None  # (a drive may set off with the tuck)
+        assert nxt is None or nxt.kind == "base", (motions[k].label, nxt.label)
     stacks = [a for a in report.actions if a.kind == "stack"]
     assert not any(s.label.startswith("home after") for a in stacks for s in a.steps)
     for a in stacks:  # each stack is built from one standing pose: no drive between grasp and place
@@ -84,8 +83,8 @@ def test_executed_durations_are_positive_and_match_the_exports(run):
             assert ev["duration"] == pytest.approx(s.duration_s, abs=1e-12)
             assert ev["timing"] == s.timing
             assert ev.get("offset_s") == s.offset_s  # an arm motion during a drive is exported as one
-            if s.offset_s is not None:
-                assert events[ev["concurrent_with"]]["type"] == "base_trajectory"
+            if s.offset_s is not None:  # alongside a motion of the other group, listed before it
+                assert events[ev["concurrent_with"]]["type"] != ev["type"] and ev["concurrent_with"] < s.export_index
     alongside = [s for a in report.actions for s in a.steps if s.offset_s is not None]
     assert alongside  # arm motions ran during drives, and the actions took less than their steps' sum
     assert report.executed_total_s < sum(s.duration_s for a in report.actions for s in a.steps) - 1.0
