@@ -232,5 +232,6 @@ def test_a_drive_back_that_cannot_start_the_next_pick_drives_to_face_it_instead(
     returns = [(a, b) for a, b in zip(acts, acts[1:], strict=False) if a.kind == "return"]
     assert returns and len(tried) == len(returns)
     for ret, nxt in returns:
-        assert [s.kind for s in ret.steps if s.offset_s is None] == ["base"]  # the drive (a tuck during it)
+        assert [s.kind for s in ret.steps].count("base") == 1  # the drive, a tuck before or during it
+        assert all(s.label.startswith(("tuck before: return", "return to the table")) for s in ret.steps)
         assert any(s.label.startswith(f"pre-grasp {nxt.objects[0]}") for s in nxt.steps)
