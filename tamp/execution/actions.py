@@ -124,7 +124,7 @@ class ActionExecutor:
         self.open_width, self.held_grasp = cmd.grasp.width, cmd.grasp.name
         return cmd
 
-    def _put_down(self, cmd: Command, phase: str | None = None) -> list[CheckRecord]:
+    def _put_down(self, cmd: Command, phase: str | tuple[str, ...] | None = None) -> list[CheckRecord]:
         """Execute a place command (or its non-carry part) and check the rest of everything released."""
         w = self.world
         chain = list(cmd.objects)
@@ -200,9 +200,10 @@ class ActionExecutor:
         return stack_intact_records(w, before, "transport"), cmd
 
     def place(self, cmd: Command, tuck_home: bool = True) -> list[CheckRecord]:
-        """The rest of the transport's place command: transfer, lower, release, settle, retreat, and
-        (``tuck_home``) home; without it the arm stays out for the drive back to tuck on its way."""
-        return self._put_down(cmd, ("main", HOME) if tuck_home else "main")
+        """The rest of the transport's place command: transfer (unless it ran during the carry),
+        lower, release, retreat and settle, and (``tuck_home``) home; without it the arm stays out
+        for the drive back to tuck on its way."""
+        return self._put_down(cmd, (MAIN, HOME) if tuck_home else MAIN)
 
     def go_back_to_pick(self, action: Action, xy=None) -> Command | None:
         """Drive back to the table as the start of ``action``'s pick (a stack, or a grasp_stack

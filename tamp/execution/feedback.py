@@ -39,6 +39,7 @@ from tamp.execution.motion_steps import ExecutionError
 from tamp.execution.replanning import SlotBook, finishing_actions, regroup
 from tamp.execution.report import ActionRecord, CheckRecord, Failure, Replan
 from tamp.skills import Command, Infeasible
+from tamp.skills.place import HOME
 from tamp.task_plan import Action
 
 SLOT_TRIES = 3  # alternative slots tried when a stack's place in its slot is infeasible
@@ -161,7 +162,7 @@ class FeedbackLoop:
                     self.state.slot_xy[bottom] = tuple(self.slots.slots[key])
                     self.group_base = max(self.group_base, action.group + 1)
                 else:
-                    reached = self._go_back(queue)
+                    reached = self._go_back(queue, carry)
                     checks = []
                 if action.kind != "return":
                     reached = None
@@ -238,22 +239,30 @@ class FeedbackLoop:
         why = last.infeasible.message() if last is not None else f"slot_{bottom} is taken"
         self._note(index, trigger, action.objects, why, "another_slot", f"slot_{key} instead of slot_{bottom}")
 
-    def _go_back(self, queue: list[Action]) -> tuple[str | None, Command] | None:
+    def _go_back(self, queue: list[Action], placed: Command | None) -> tuple[str | None, Command] | None:
         """The return: as the start of the next action's pick when that is a stack or grasp_stack
         (for a grasp_stack, with the look-ahead to its first slot choice) and feasible from here;
-        else a drive facing the next object to pick. Returns (slot key, command) of a started pick."""
+        else a drive facing the next object to pick; if no drive is found with the arm where the
+        place left it, after the tuck home that ``placed`` (the last place command) planned.
+        Returns (slot key, command) of a started pick."""
         nxt = queue[0] if queue else None
         if nxt is not None and nxt.kind in ("stack", "grasp_stack"):
             key = None
             if nxt.kind == "grasp_stack":
-                keys = self.slots.choices(nxt.objects[0], 1, self._reserved(queue))
+                keys = self.slots.choices(nxt.objects[0], 1, self._reserved(queue[1:]))  # as _grasp_stack will
                 key = keys[0] if keys else None
             if nxt.kind == "stack" or key is not None:
                 cmd = self.ex.go_back_to_pick(nxt, None if key is None else self.slots.slots[key])
                 if cmd is not None:
                     return key, cmd
         upcoming = next((b.objects[0] for b in queue if b.kind in ("stack", "grasp_stack")), None)
-        self.ex.go_back(upcoming)
+        try:
+            self.ex.go_back(upcoming)
+        except ExecutionError:
+            if placed is None or not placed.phase(HOME):
+                raise
+            self.steps.execute(placed, HOME)  # the place's own tuck home, feasible when it was planned
+            self.ex.go_back(upcoming)
         return None
 
     def _grasp_stack(self, action: Action, index: int, reserved: set[str],

@@ -4,8 +4,9 @@ Motions are already planned and timed (tamp.skills); here they are replayed: fre
 kinematically (the robot is set sample by sample only where a GIF frame is due, then at the goal),
 motions carrying friction-held riders in physics at the world's 1 kHz step, one step per
 trajectory sample, so their executed time equals the trajectory's duration; a drive with arm
-motions during it (:class:`tamp.skills.command.Together`) kinematically, the arm motions recorded
-and exported as running alongside the drive at their offsets. Closing the fingers,
+motions during it (:class:`tamp.skills.command.Together`) kinematically, recorded and exported
+in planned order (a tuck, the drive alongside it from its start, the motion after the drive
+alongside the drive from its offset). Closing the fingers,
 the release and settling always run in physics. Every step is recorded
 (:class:`tamp.execution.report.StepRecord`) and every motion kept for export
 (:mod:`tamp.motion.export` events).

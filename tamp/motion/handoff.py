@@ -26,6 +26,7 @@ from tamp.motion.run_check import check_manifest, check_run
 from tamp.motion.trajectory_file import read_trajectory_file
 
 EXPORT_FORMATS = ("csv", "json", "ros2-bag")
+ALIKE = 0.01  # two concurrent motions stretched within 1 % of each other keep their overlap when re-timed
 
 
 @dataclass(frozen=True)
@@ -90,15 +91,19 @@ def load_events(run_dir: str | Path, speed_scale: float = 1.0, accel_scale: floa
         else:
             timed, lim = as_timed(traj, e.timing), timed_within(traj, robot[e.group])
         stretch[e.index] = timed.duration / traj.duration if traj.duration > 0 else 1.0
-        offset, start = 0.0, clock
-        if e.concurrent_with is not None:  # the same share of the partner's re-timed span, once its group is free
-            j = e.concurrent_with
-            start = max(start_at[j] + round(e.offset_s * stretch[j] / timed.dt) * timed.dt, free_at[e.group])
-            offset = start - start_at[j]
+        partner, offset, start = e.concurrent_with, 0.0, clock
+        if partner is not None:
+            # the same share of the partner's re-timed span, only where both stretched alike and the
+            # group is free then: that is the alignment whose joint sweep was checked; else one after the other
+            aligned = start_at[partner] + round(e.offset_s * stretch[partner] / timed.dt) * timed.dt
+            if abs(stretch[e.index] - stretch[partner]) <= ALIKE * stretch[partner] and aligned >= free_at[e.group] - timed.dt / 2:
+                start, offset = aligned, aligned - start_at[partner]
+            else:
+                partner = None
         start_at[e.index], free_at[e.group] = start, start + timed.duration
         clock = max(clock, free_at[e.group])
         events.append(MotionSegment(e.kind, timed, lim, speed_scale, e.label, accel if scaled else None,
-                                    e.concurrent_with, offset))
+                                    partner, offset))
     meta = dict(manifest.metadata)
     meta["exported_from"] = str(manifest.run_dir)
     meta.update(speed_scale=speed_scale, accel_scale=accel)

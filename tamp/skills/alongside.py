@@ -4,7 +4,8 @@ A skill plans its motions one after another (a tuck, the drive, the transit or t
 follows it); :func:`run_alongside` then overlaps them where the whole-body sweep is free: the tuck
 starts with the drive, and the motion after the drive starts so that it ends with it (or, where
 that sweep collides, half of it overlapping). Each overlap is checked on the base and arm together
-(``world_checker(group="body")``) at the samples where both move; outside them each motion keeps
+(``world_checker(group="body")``) over the whole arm motion at its place on the drive (the base
+standing at its goal once the drive is over); before and after it each motion keeps
 the check it was planned with (the drive with the arm where it stands, the arm motion at the
 drive's goal). Only kinematic motions (nothing friction-held on board) are overlapped.
 """
@@ -29,7 +30,9 @@ def sweep(drive_q: np.ndarray, arm_q: np.ndarray, offset: int) -> np.ndarray:
 
 
 def _arm(step: Step | None) -> Motion | None:
-    ok = isinstance(step, Motion) and step.group == "arm" and step.mode == KINEMATIC
+    """``step`` if it is a kinematic arm motion that moves (a 1-sample hold is not played)."""
+    ok = (isinstance(step, Motion) and step.group == "arm" and step.mode == KINEMATIC
+          and step.motion.trajectory.samples >= 2)
     return step if ok else None
 
 

@@ -90,8 +90,10 @@ class Together:
     """A drive with arm motions during it: ``arm[k]`` starts ``offsets[k]`` s after ``drive`` starts.
 
     The arm motions follow each other (each starts after the one before has ended); the last may
-    end after the drive. Replayed kinematically; exported as the drive and, for each arm motion, a
-    motion ``concurrent_with`` it at its offset (tamp.motion.export).
+    end after the drive. Replayed kinematically; exported in planned order: a tuck (``lead``), the
+    drive ``concurrent_with`` it at offset 0, then the arm motion after the drive ``concurrent_with``
+    the drive at its offset (tamp.motion.export). It takes the drive's phase, so a carry's transfer
+    run during the carry belongs to the transport action.
     """
 
     drive: Motion

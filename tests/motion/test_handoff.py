@@ -151,19 +151,30 @@ def test_a_csv_only_export_cannot_be_re_timed_again(exported_run, tmp_path, caps
     assert math.isfinite(check_run(tmp_path / "c").motion_seconds)
 
 
-def test_motions_during_a_drive_keep_their_share_of_it_when_re_timed(exported_run, quarter):
+def test_motions_during_a_drive_keep_their_share_of_it_when_re_timed(exported_run, quarter, tmp_path):
     """A run exported with arm motions during drives (``concurrent_with`` + ``offset_s``) keeps
-    each at the same share of its drive at quarter speed (about four times its offset), and the
-    slow run still checks out."""
-    before, after = motions(exported_run), motions(quarter)
-    by_index = {e["index"]: (b_, e) for b_, e in zip(before, after, strict=True)}
-    pairs = [(b, a) for b, a in zip(before, after, strict=True) if "concurrent_with" in b]
-    assert pairs, "the run has no arm motion during a drive"
-    for b, a in pairs:
-        assert a["concurrent_with"] == b["concurrent_with"]
-        drive_b, drive_a = by_index[b["concurrent_with"]]
-        stretch = drive_a["duration"] / drive_b["duration"]
-        assert stretch == pytest.approx(4, rel=0.05) or "re-timed with stops" in drive_a["fallback_reason"]
-        assert a["offset_s"] == pytest.approx(stretch * b["offset_s"], abs=0.005) or a["offset_s"] > stretch * b["offset_s"], a["json"]
-    summary = check_run(quarter)
-    assert summary.ok and summary.program_seconds < summary.motion_seconds
+    each pair that stretched alike at the same share of its partner (at quarter speed about four
+    times its offset), lists the others one after the other (only the planned alignment was
+    collision-checked), and the re-timed run still checks out; so does one re-timed at a lower
+    acceleration alone, where arm and base stretch differently."""
+    from tamp.motion.handoff import ALIKE, export_run
+
+    accel_only = export_run(exported_run, tmp_path / "accel", "json", 1.0, 0.25).out
+    for slow in (quarter, accel_only):
+        before, after = motions(exported_run), motions(slow)
+        by_index = {e["index"]: (b_, e) for b_, e in zip(before, after, strict=True)}
+        pairs = [(b, a) for b, a in zip(before, after, strict=True) if "concurrent_with" in b]
+        assert pairs, "the run has no arm motion during a drive"
+        for b, a in pairs:
+            partner_b, partner_a = by_index[b["concurrent_with"]]
+            stretch = partner_a["duration"] / partner_b["duration"]
+            alike = abs(a["duration"] / b["duration"] - stretch) <= ALIKE * stretch
+            if "concurrent_with" in a:
+                assert alike and a["concurrent_with"] == b["concurrent_with"]
+                assert a["offset_s"] == pytest.approx(stretch * b["offset_s"], abs=0.002), a["json"]
+            else:
+                assert not alike or b["offset_s"] > 0  # (or its group was still busy at the aligned start)
+        summary = check_run(slow)
+        assert summary.ok, summary.problem
+    kept = [a for a in motions(quarter) if "concurrent_with" in a]
+    assert kept and check_run(quarter).program_seconds < check_run(quarter).motion_seconds
