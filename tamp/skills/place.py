@@ -11,8 +11,7 @@ place yaws (``yaws``); with friction-held riders only bases where the hand moves
 candidate is planned whole inside ``World.saved()``: drive (arm as it is, or tucked when the
 lifted arm would sweep over the table), transfer above the place pose (during the drive where the
 whole-body sweep is free: tamp.skills.alongside), lower, detach, open to the
-widest free width, retreat back along the approach in physics (what was released settles meanwhile)
-and settle the rest of SETTLE_S, and (in the cabinet) transit home. The
+widest free width, settle, retreat back along the approach, and (in the cabinet) transit home. The
 drive (and its tuck) are the command's "carry" phase, the tuck home its "home" phase (a drive back
 that follows tucks as it sets off instead: tamp.skills.alongside).
 """
@@ -32,7 +31,7 @@ from tamp.skills.command import KINEMATIC, PHYSICS, Command, Detach, Infeasible,
 from tamp.skills.drive import tuck
 from tamp.skills.planner import MotionPlanner
 
-SETTLE_S = 0.4  # s of physics after each release, the retreat's included
+SETTLE_S = 0.4  # s of physics after each release
 MATCHED_BACKOFFS = (0.0, 0.05, 0.10, 0.15, 0.20, 0.30)  # m: the matched base, then stepped back from the furniture
 RIDER_TRANSFER = 0.6  # m: with riders on board, the farthest the hand may move relative to the base (its timing keeps them: MotionPlanner._rider_timed)
 CARRY = "carry"
@@ -156,14 +155,10 @@ def _plan(world, mp: MotionPlanner, oid: str, support: str, base, q_pre, tcp, op
         steps.append(Detach(oid))
         width = release_width(world, oid, open_width)
         world.set_robot(gripper=width)
-        steps.append(Open(width, f"release {oid}", timed=True))
+        steps += [Open(width, f"release {oid}", timed=True), Settle(SETTLE_S, f"settle {oid}")]
         stage = "retreat"
         back = world.robot.tcp_transform() @ transform(None, (0.0, 0.0, -APPROACH_DISTANCE))
-        # in physics, so what was released settles while the hand backs away; then the rest of SETTLE_S
-        retreat = mp.arm_line(back, mp.checker(allowed=[("robot", oid)]), "retreat", f"retreat from {oid}", PHYSICS)
-        steps.append(retreat)
-        rest = round(SETTLE_S - retreat.motion.trajectory.duration, 3)
-        steps += [Settle(rest, f"settle {oid}")] if rest > 0 else []
+        steps.append(mp.arm_line(back, mp.checker(allowed=[("robot", oid)]), "retreat", f"retreat from {oid}"))
         if home:
             stage = "home"
             steps += tuck(world, mp, f"home after placing {oid}", phase=HOME)

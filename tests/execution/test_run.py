@@ -35,8 +35,7 @@ def test_full_run_succeeds_with_every_object_in_its_slot(run):
     assert len(rests) >= 2 + 3 + 1 and all(c.ok for c in rests)  # two stack places, the stack, the towel
     # arm motions with riders on board are timed within the stack's friction limit, the others not
     rider_arm = [s for a in report.actions if a.kind in ("grasp_stack", "place") and len(a.objects) > 1
-                 for s in a.steps if s.mode == "physics" and s.kind in ("retreat", "transfer", "approach")
-                 and not s.label.startswith("retreat from")]  # (the hand backing off a release: nothing held)
+                 for s in a.steps if s.mode == "physics" and s.kind in ("retreat", "transfer", "approach")]
     assert rider_arm and all("riders' demand" in s.fallback for s in rider_arm)
     assert not any("riders' demand" in s.fallback for a in report.actions if a.kind == "stack" for s in a.steps)
 

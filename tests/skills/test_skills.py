@@ -107,32 +107,6 @@ def test_a_feasible_command_is_planned_without_moving_anything(far_world):
     np.testing.assert_allclose(d.steps[-1].motion.trajectory.q[-1], goal, atol=1e-9)
 
 
-def test_the_hand_backs_off_a_release_in_physics_while_the_object_settles(far_world, hold):
-    """After the release the retreat runs in physics (what was let go settles meanwhile) and only the
-    rest of SETTLE_S follows as a settle of its own; the cup so placed rests where it was put."""
-    from tamp.execution.checks import rest_record
-    from tamp.grasps import place_on_surface
-    from tamp.skills.command import Detach, Settle
-    from tamp.skills.place import SETTLE_S
-
-    world = far_world
-    mp = MotionPlanner(world)
-    cmd = hold("cup_0", mp)
-    t = world.layout.table
-    target = place_on_surface(t.center[0] + 0.6, t.center[1] - t.size[1] / 2 + 0.25, t.height)
-    got = place(world, mp, target, "table", "table", open_width=cmd.grasp.width, yaws=[0.0, np.pi / 2])
-    assert isinstance(got, Command), got
-    after = list(got.steps[[isinstance(st, Detach) for st in got.steps].index(True) + 1:])
-    retreat = next(st for st in after if isinstance(st, Motion))
-    assert retreat.label == "retreat from cup_0" and retreat.mode == "physics"
-    settles = [st.seconds for st in after if isinstance(st, Settle)]
-    assert retreat.motion.trajectory.duration + sum(settles) == pytest.approx(SETTLE_S, abs=1e-3) \
-        or (not settles and retreat.motion.trajectory.duration >= SETTLE_S)
-    StepRunner(world).execute(got)
-    record = rest_record(world, "cup_0", "table", placed=got.place_pose)
-    assert record.ok, record.reasons
-
-
 def test_a_carry_blocked_with_the_arm_out_takes_the_faster_of_a_sampled_way_round_and_a_tucked_straight_drive(
         far_world, hold, monkeypatch):
     """A carry along the table whose straight line is blocked with the arm out (a stand-in for the
