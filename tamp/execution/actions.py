@@ -201,7 +201,7 @@ class ActionExecutor:
 
     def place(self, cmd: Command, tuck_home: bool = True) -> list[CheckRecord]:
         """The rest of the transport's place command: transfer (unless it ran during the carry),
-        lower, release, retreat and settle, and (``tuck_home``) home; without it the arm stays out
+        lower, release, settle, retreat, and (``tuck_home``) home; without it the arm stays out
         for the drive back to tuck on its way."""
         return self._put_down(cmd, (MAIN, HOME) if tuck_home else MAIN)
 
