@@ -2,6 +2,7 @@
 
 import json
 
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -47,3 +48,18 @@ def test_a_failure_or_a_failed_final_check_makes_the_run_unsuccessful():
     assert not report.success
     assert "action 0 (stack) on a failed at pick: out of reach" == failure.message()
     assert report.ratio == 2.0
+
+
+def test_step_starts_place_overlapping_steps_and_count_them_once():
+    """A step without an offset starts when everything before it has ended; one with an offset that
+    long after the last step without one started; the span ends with whichever ends last."""
+    from tamp.execution.report import step_starts
+
+    steps = [StepRecord("transit", "tuck", 0.5), StepRecord("base", "drive", 3.0, offset_s=0.0),
+             StepRecord("transit", "pre-grasp", 1.0, offset_s=2.0), StepRecord("approach", "approach", 0.4),
+             StepRecord("base", "short drive", 0.5), StepRecord("transit", "long transit", 1.2, offset_s=0.0)]
+    starts, span = step_starts(steps)
+    assert starts == pytest.approx([0.0, 0.0, 2.0, 3.0, 3.4, 3.4])
+    assert span == pytest.approx(4.6)  # the long transit outlasts its drive
+    assert span < sum(s.duration_s for s in steps)
+    assert step_starts([StepRecord("settle", "s", 0.4), StepRecord("gripper", "g", 0.2)])[1] == pytest.approx(0.6)
