@@ -145,26 +145,33 @@ class ActionExecutor:
         bases = shared_bases(w, w.object_pose(oid)[:2, 3], w.object_pose(below)[:2, 3], near)
         return self._plan_pick(oid, then=lambda: self.place_on(oid, below, LOOK_AHEAD_BASES), bases=bases)
 
+    def _start_pick(self, action: Action, xy=None, near=None) -> Command | Infeasible:
+        """Plan the pick a stack or grasp_stack action (its slot at ``xy``) starts with, standing poses
+        ordered from ``near`` (default: where the base stands), and run its reach phase if feasible."""
+        cmd = self._stack_pick(action, near) if action.kind == "stack" else self._grasp_stack_pick(action, xy, near)
+        if cmd:
+            self.steps.execute(cmd, REACH)
+        return cmd
+
     def stack(self, action: Action, reached: Command | None = None) -> list[CheckRecord]:
         """Pick ``b`` (the rest of ``reached`` when the drive back ran its reach phase) and put it on ``a``."""
         oid, below = action.objects[0], action.target
-        if reached is None:
-            cmd = self._stack_pick(action)
-            if not cmd:
-                raise SkillFailure("stack", cmd)
-            reached = cmd
-            self.steps.execute(cmd, REACH)
+        reached = self._start_pick(action) if reached is None else reached
+        if not reached:
+            raise SkillFailure("stack", reached)
         self._pick("stack", oid, reached=reached)
         cmd = self.place_on(oid, below)  # from the measured grasp
         if not cmd:
             raise SkillFailure("stack", cmd, holding=True)
         return self._put_down(cmd)
 
-    def _grasp_stack_pick(self, action: Action, xy, near) -> Command | Infeasible:
+    def _grasp_stack_pick(self, action: Action, xy, near=None) -> Command | Infeasible:
         """The pick a grasp_stack action starts with (its slot at ``xy``), planned from the state now,
-        standing poses nearest ``near`` first."""
+        standing poses nearest ``near`` (default: where the base stands) first."""
         bottom, riders = action.objects[0], list(action.objects[1:])
-        bases = base_candidates(self.world, self.world.object_pose(bottom)[:2, 3], "table", near)
+        w = self.world
+        near = w.robot.base_pose() if near is None else near
+        bases = base_candidates(w, w.object_pose(bottom)[:2, 3], "table", near)
         return self._plan_pick(bottom, riders, then=lambda: self.place_in_slot(bottom, xy, LOOK_AHEAD_BASES),
                                bases=bases)
 
@@ -179,10 +186,10 @@ class ActionExecutor:
             if found != set(riders):
                 raise ExecutionError("grasp_stack", bottom, f"the stack on {bottom} is {sorted(found)}, "
                                      f"the plan expects {sorted(riders)}")
-        if reached is None:
-            self._pick("grasp_stack", bottom, riders, then=lambda: self.place_in_slot(bottom, xy, LOOK_AHEAD_BASES))
-        else:
-            self._pick("grasp_stack", bottom, riders, reached=reached)
+        reached = self._start_pick(action, xy) if reached is None else reached
+        if not reached:
+            raise SkillFailure("grasp_stack", reached)
+        self._pick("grasp_stack", bottom, riders, reached=reached)
         return stack_intact_records(w, rider_poses(w), "the lift") if riders else []
 
     def transport(self, action: Action, xy) -> tuple[list[CheckRecord], Command]:
@@ -210,12 +217,8 @@ class ActionExecutor:
         with its slot at ``xy``): that pick is planned from here and its reach phase (drive to its
         standing pose with the arm on its way to the pre-grasp) executed; returns the command for
         ``action`` to finish, or None (nothing moved) when no such pick is feasible from here."""
-        near = self._return_goals(action.objects[0])[0]  # the poses chosen as a plain drive back would have
-        cmd = self._stack_pick(action, near) if action.kind == "stack" else self._grasp_stack_pick(action, xy, near)
-        if not cmd:
-            return None
-        self.steps.execute(cmd, REACH)
-        return cmd
+        cmd = self._start_pick(action, xy, self._return_goals(action.objects[0])[0])  # as a plain drive back would stop
+        return cmd if cmd else None
 
     def _return_goals(self, upcoming: str | None) -> list[np.ndarray]:
         """Where a drive back stops: facing ``upcoming`` from the cabinet's side of the table (up to

@@ -53,11 +53,14 @@ def together(drive: Motion, before: Motion | None, after: Motion | None, is_vali
         offsets.append(0.0)
         busy, lead = _samples(before), 1
     if after is not None:
-        n = _samples(after)
+        n, tried = _samples(after), set()
         for frac in OVERLAPS:
             start = max(busy, _samples(drive) - int(round(frac * n)))
             if start >= _samples(drive):
                 break
+            if start in tried:  # (both fractions clamped to where the arm is free: the same sweep)
+                continue
+            tried.add(start)
             if first_invalid_sample(sweep(q, after.motion.trajectory.q, start), is_valid, RESOLUTION) is None:
                 arm.append(after)
                 offsets.append(start * DT)
