@@ -3,11 +3,14 @@
 Paper form (tamp.time_model, table form): T = C1 * N + D / v1 + (2K - 1) * L1 / v2, linear in
 (C1, 1/v1, L1/v2) with features (N objects, D reach length, 2K - 1 drives). Richer form: each
 action kind has its own linear model of the terms the executor pays (RICH_TERMS): a constant per
-stack op / stack grasp / transport / place / return, the reach of a stack op, the grasped or
-placed stack's extra objects, the base's walk at the table to the object it picks (from where
-the robot arrives at the table, the layout's robot_start, for a stack's first pick; from the stack
-being built after that), the base drive length table <-> cabinet slot, and the carrying penalty
-(drive length when a multi-object, friction-held stack is carried).
+stack op / stack grasp / transport / place / return, the reach of a stack op (from the object
+it moves to where the stack is built: its bottom object's position, task_plan), the grasped or
+placed stack's extra objects, the base's walk at the table to the first object of the first
+stack (from where the robot arrives at the table, the layout's robot_start), the base drive
+length table <-> cabinet slot, and the carrying penalty (drive length when a multi-object,
+friction-held stack is carried). The drive back from the cabinet ends where the next stack's
+first pick stands (the executor plans that pick from the cabinet), so a return is priced to the
+next stack's first object and that stack's first pick walks no further.
 """
 
 from __future__ import annotations
@@ -50,6 +53,11 @@ def _arrival(scene: Scene) -> np.ndarray:
     return np.asarray(start[:2], dtype=float) if start else np.zeros(2)
 
 
+def _first_pick(group: Sequence[str]) -> str:
+    """The object a stack's first pick takes: the one stacked first, or the bottom of a single."""
+    return group[1] if len(group) > 1 else group[0]
+
+
 def action_features(scene: Scene, groups: Sequence[Sequence[str]], kind: str, group: int,
                     objects: Sequence[str], target: str) -> np.ndarray:
     """The richer form's terms (RICH_TERMS[kind]) of one action of the plan ``groups``."""
@@ -57,11 +65,11 @@ def action_features(scene: Scene, groups: Sequence[Sequence[str]], kind: str, gr
     index = scene.index_of()
     if kind == "stack":
         above = pos[index[objects[0]]]
-        first = objects[0] == groups[group][1]
-        start = _arrival(scene) if first else pos[index[groups[group][0]]]
-        return np.array([1.0, float(np.linalg.norm(above - pos[index[target]])), float(np.linalg.norm(above - start))])
+        reach = float(np.linalg.norm(above - pos[index[groups[group][0]]]))
+        walk = float(np.linalg.norm(above - _arrival(scene))) if group == 0 and objects[0] == groups[0][1] else 0.0
+        return np.array([1.0, reach, walk])
     if kind == "grasp_stack":
-        walk = 0.0 if len(objects) > 1 else float(np.linalg.norm(pos[index[objects[0]]] - _arrival(scene)))
+        walk = float(np.linalg.norm(pos[index[objects[0]]] - _arrival(scene))) if group == 0 and len(objects) == 1 else 0.0
         return np.array([1.0, float(len(objects) - 1), walk])
     if kind == "place":
         return np.array([1.0, float(len(objects) - 1)])
@@ -71,6 +79,6 @@ def action_features(scene: Scene, groups: Sequence[Sequence[str]], kind: str, gr
         return np.array([1.0, dist, dist if len(objects) > 1 else 0.0])
     if kind == "return":
         here = _slot(scene, groups[group][0])
-        nxt = groups[group + 1][0] if group + 1 < len(groups) else groups[group][0]
+        nxt = _first_pick(groups[group + 1]) if group + 1 < len(groups) else groups[group][0]
         return np.array([1.0, float(np.linalg.norm(pos[index[nxt]] - here))])
     raise ValueError(f"unknown action kind {kind!r}")

@@ -127,3 +127,26 @@ def test_runs_with_remedies_are_fitted_without_them_and_predict_no_time_for_them
     model, rows = calibrate([*runs, Run(scene, odd)], k=4)
     assert len(rows) == len(runs)  # the re-planned run is not scored
     assert model.predict_action(scene, good.groups, remedy) == 0.0
+
+
+def test_features_price_reach_to_the_stack_and_the_return_to_the_next_first_pick():
+    scene = generate_sim_scene(6, 3, 2)
+    pos, idx = scene.positions(), scene.index_of()
+    ids = [o.id for o in scene.objects]
+    groups = [ids[:3], ids[3:5], ids[5:]]
+    dist = lambda a, b: float(np.linalg.norm(np.asarray(a) - np.asarray(b)))  # noqa: E731
+    # the second op of a stack moves its object to where the stack stands (the bottom), not to
+    # where the object below it stood before it was moved
+    second = action_features(scene, groups, "stack", 0, (groups[0][2],), groups[0][1])
+    assert second[1] == pytest.approx(dist(pos[idx[groups[0][2]]], pos[idx[groups[0][0]]]))
+    assert second[2] == 0.0
+    first = action_features(scene, groups, "stack", 0, (groups[0][1],), groups[0][0])
+    assert first[2] == pytest.approx(dist(pos[idx[groups[0][1]]], scene.layout["robot_start"][:2]))
+    # a later stack's first pick is reached by the drive back: no walk of its own
+    assert action_features(scene, groups, "stack", 1, (groups[1][1],), groups[1][0])[2] == 0.0
+    assert action_features(scene, groups, "grasp_stack", 2, (groups[2][0],), groups[2][0])[2] == 0.0
+    slot = scene.layout["slots"][groups[0][0]]
+    back = action_features(scene, groups, "return", 0, (), "table")
+    assert back[1] == pytest.approx(dist(pos[idx[groups[1][1]]], slot))   # to the next stack's first pick
+    last = action_features(scene, groups, "return", 1, (), "table")
+    assert last[1] == pytest.approx(dist(pos[idx[groups[2][0]]], scene.layout["slots"][groups[1][0]]))
