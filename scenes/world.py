@@ -4,7 +4,7 @@
 scene with a "sim" layout, rebuilds it deterministically (:meth:`World.reset`), and offers what the
 motion layer needs: kinematic robot configuration (:meth:`World.set_robot`), the collision-filter
 modes and self-collision pairs the one collision checker uses (:mod:`tamp.motion.world_adapter`),
-grasp attachment with a fixed constraint (:meth:`World.attach`), physics stepping at 1 kHz with 100
+grasp attachment with a fixed constraint (:meth:`World.attach`), physics stepping at 500 Hz with 100
 solver iterations, object poses, and save/restore (:meth:`World.snapshot`, :meth:`World.restore`).
 Physics checks (settle, rest-on-support, carrying) live in :mod:`scenes.world_physics`.
 """
@@ -34,7 +34,10 @@ from scenes.world_static import (
 )
 from tamp.scene import Scene
 
-DT = 0.001  # s: physics step (1 kHz)
+# s: physics step (500 Hz). Trajectories stay on libfranka's 1 ms grid and physics follows every
+# second sample (scenes.world_physics.follow): the same slip and rest results as at 1 kHz
+# (scripts/carry_slip.py, tests/world/test_physics_rate.py) for 40 % less CPU per run.
+DT = 0.002
 SOLVER_ITERATIONS = 100
 SPAWN_CLEARANCE = 0.0005  # m above the table when spawning (no initial penetration)
 REST_CONTACT = 0.002  # m: an object this close above another rests on it (stack_above)

@@ -2,7 +2,7 @@
 gripper to contact.
 
 Contact matters during grasp, place, settle and carry, so those run in physics at the world's
-1 kHz step with 100 solver iterations; free motions can be replayed kinematically. Picking,
+500 Hz step with 100 solver iterations (:func:`follow` tracks a 1 kHz trajectory there); free motions can be replayed kinematically. Picking,
 placing and driving are skills (tamp.skills), planned whole before they move.
 """
 
@@ -27,6 +27,7 @@ CENTRE_TOL = 0.01  # m: the least centre offset tolerated (placement error plus 
 TILT_TOL = 0.05  # rad
 DISPLACEMENT_TOL = 0.01  # m between the placed pose and the settled one
 CONTACT_DISTANCE = 0.0005  # m: a finger closer than this touches
+CONTACT_PERIOD = 0.01  # s: how often closing fingers are checked for contact
 
 
 @dataclass(frozen=True)
@@ -42,6 +43,24 @@ class RestCheck:
     tilt: float
     displacement: float
     reasons: tuple[str, ...] = field(default_factory=tuple)
+
+
+def follow(world: World, q: np.ndarray, dq: np.ndarray, dt: float, group: str, hold_arm=None, each=None) -> None:
+    """Track a timed trajectory (samples ``q`` / ``dq`` every ``dt``, the first one where the robot
+    stands) in physics: one world step per ``world.time_step``, commanding the sample at that
+    step's end as a position + velocity target, and the last sample always. ``group`` "base" or
+    "arm"; ``hold_arm``: the arm's target while the base moves; ``each(k)``: called after the step
+    that reached sample k (frames, measurements)."""
+    stride = max(1, int(round(world.time_step / dt)))
+    last = len(q) - 1
+    for k in (*range(stride, last, stride), last) if last > 0 else ():
+        if group == "base":
+            world.command(base=q[k], base_velocity=dq[k], arm=hold_arm)
+        else:
+            world.command(arm=q[k], arm_velocity=dq[k])
+        world.step(1)
+        if each is not None:
+            each(k)
 
 
 def settle(world: World, seconds: float = SETTLE_SECONDS) -> None:
@@ -113,9 +132,10 @@ def close_gripper(world: World, object_id: str, max_seconds: float = 1.5) -> flo
     body = world.objects[object_id].body
     world.command(gripper=0.0)
     steps = int(round(max_seconds / world.time_step))
+    every = max(1, int(round(CONTACT_PERIOD / world.time_step)))
     for k in range(steps):
         world.step(1)
-        if k % 10 == 0:
+        if k % every == 0:
             pb.performCollisionDetection(physicsClientId=world.client)
             pts = pb.getContactPoints(robot.body, body, physicsClientId=world.client)
             sides = [any(p[3] == link and p[8] < CONTACT_DISTANCE for p in pts) for link in robot.finger_links]

@@ -43,7 +43,7 @@ class Trial:
     max_slip_m: float
 
 
-def _carry_world(categories, friction: float):
+def _carry_world(categories, friction: float, time_step: float | None = None):
     """A world with the stack held beside the hand in free floor space; returns (world, bottom, riders)."""
     import pybullet as pb
 
@@ -53,7 +53,8 @@ def _carry_world(categories, friction: float):
     from scenes.world import World
     from tamp.catalogue import CATALOGUE
 
-    world = World(scene_from_categories(categories, 0, "carry_slip"))
+    scene = scene_from_categories(categories, 0, "carry_slip")
+    world = World(scene) if time_step is None else World(scene, time_step=time_step)
     for ob in world.objects.values():
         for link in range(-1, pb.getNumJoints(ob.body, physicsClientId=world.client)):
             pb.changeDynamics(ob.body, link, lateralFriction=friction, physicsClientId=world.client)
@@ -82,13 +83,14 @@ def _rel(world, bottom, riders):
     return {r: (inv @ world.object_pose(r))[:3, 3] for r in riders}
 
 
-def run_trial(name: str, categories, friction: float, acceleration: float) -> Trial:
+def run_trial(name: str, categories, friction: float, acceleration: float, time_step: float | None = None) -> Trial:
     """One carry (see the module docstring)."""
     from robots.config import base_limits
+    from scenes.world_physics import follow
     from tamp.motion.carry_limits import scaled_base_limits
     from tamp.motion.timing import time_stop_at_waypoints
 
-    world, bottom, riders = _carry_world(categories, friction)
+    world, bottom, riders = _carry_world(categories, friction, time_step)
     try:
         before = _rel(world, bottom, riders)
         start = world.robot.base_pose()
@@ -96,11 +98,12 @@ def run_trial(name: str, categories, friction: float, acceleration: float) -> Tr
         traj = time_stop_at_waypoints(np.array([start, start + np.array([DRIVE_M, 0.0, 0.0])]), limits)
         arm = world.robot.arm_q()
         xy = []
-        for k in range(1, traj.samples):
-            world.command(base=traj.q[k], base_velocity=traj.dq[k], arm=arm)
-            world.step(1)
+
+        def sample(k: int) -> None:
             if k % 10 == 0:
                 xy.append(world.object_pose(bottom)[:2, 3])
+
+        follow(world, traj.q, traj.dq, traj.dt, "base", hold_arm=arm, each=sample)
         world.command(base=traj.q[-1], arm=arm)
         world.step(int(SETTLE_S / world.time_step))
         after = _rel(world, bottom, riders)
@@ -123,14 +126,17 @@ def main(argv=None) -> int:
     ap.add_argument("--frictions", type=float, nargs="+", default=[0.3, 0.5, 0.8])
     ap.add_argument("--accelerations", type=float, nargs="+", default=[0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 4.0, 6.0])
     ap.add_argument("--stacks", nargs="+", default=list(STACKS), help=f"any of: {'; '.join(STACKS)}")
+    ap.add_argument("--time-step", type=float, help="physics step in s (default: the world's, scenes.world.DT)")
     ap.add_argument("--json", help="write every trial here")
     args = ap.parse_args(argv)
     bad = [s for s in args.stacks if s not in STACKS]
-    if bad or any(not 0 < f <= 2 for f in args.frictions) or any(a <= 0 for a in args.accelerations):
-        print(f"error: stacks must be among {list(STACKS)}, frictions in (0, 2], accelerations > 0", file=sys.stderr)
+    if bad or any(not 0 < f <= 2 for f in args.frictions) or any(a <= 0 for a in args.accelerations) \
+            or (args.time_step is not None and not 0 < args.time_step <= 0.01):
+        print(f"error: stacks must be among {list(STACKS)}, frictions in (0, 2], accelerations > 0, "
+              "--time-step in (0, 0.01] s", file=sys.stderr)
         return 2
     jobs = [(s, f, a) for s in args.stacks for f in args.frictions for a in sorted(args.accelerations)]
-    trials = [run_trial(s, STACKS[s], f, a) for s, f, a in tqdm(jobs, file=sys.stderr, desc="carries")]
+    trials = [run_trial(s, STACKS[s], f, a, args.time_step) for s, f, a in tqdm(jobs, file=sys.stderr, desc="carries")]
     print(f"{'stack':42s} {'mu':>4s} {'a lim':>6s} {'a peak':>7s} {'slip mm':>8s}")
     for t in trials:
         print(f"{t.stack:42s} {t.friction:4.2f} {t.acceleration:6.2f} {t.peak_acceleration:7.2f} {t.max_slip_m * 1000:8.2f}")

@@ -2,8 +2,8 @@
 
 Motions are already planned and timed (tamp.skills); here they are replayed: free-space motions
 kinematically (the robot is set sample by sample only where a GIF frame is due, then at the goal),
-motions carrying friction-held riders in physics at the world's 1 kHz step, one step per
-trajectory sample, so their executed time equals the trajectory's duration; a drive with arm
+motions carrying friction-held riders in physics at the world's 500 Hz step, tracking every
+second 1 ms sample (scenes.world_physics.follow), so their executed time is the trajectory's duration; a drive with arm
 motions during it (:class:`tamp.skills.command.Together`) kinematically, recorded and exported
 in planned order (a tuck, the drive alongside it from its start, the motion after the drive
 alongside the drive from its offset). Closing the fingers,
@@ -154,15 +154,13 @@ class StepRunner:
     def _replay(self, tr: TimedTrajectory, group: str, mode: str) -> None:
         w = self.world
         if mode == PHYSICS:
-            hold_arm = w.robot.arm_q() if group == "base" else None
-            for k in range(1, tr.samples):
-                if group == "base":
-                    w.command(base=tr.q[k], base_velocity=tr.dq[k], arm=hold_arm)
-                else:
-                    w.command(arm=tr.q[k], arm_velocity=tr.dq[k])
-                w.step(1)
+            from scenes.world_physics import follow
+
+            def frame(k: int) -> None:
                 if self.gif is not None and self.gif.due(self.clock + k * tr.dt):
                     self.gif.capture(w, self.clock + k * tr.dt)
+
+            follow(w, tr.q, tr.dq, tr.dt, group, hold_arm=w.robot.arm_q() if group == "base" else None, each=frame)
             w.command(**{group: tr.q[-1]})
         else:
             if self.gif is not None:

@@ -168,7 +168,8 @@ def main() -> None:
         world.step(100)
         t = time.perf_counter()
         world.step(1000)
-        print(f"physics: {1000 / (time.perf_counter() - t):.0f} steps/s (15 objects + robot, 1 kHz, 100 iterations)")
+        print(f"physics: {1000 / (time.perf_counter() - t):.0f} steps/s (15 objects + robot, "
+              f"{1 / world.time_step:.0f} Hz, 100 iterations)")
         rng = np.random.default_rng(0)
         lim = world.config.arm
         qs = [rng.uniform(lim.position_min, lim.position_max) for _ in range(500)]

@@ -23,3 +23,21 @@ def test_low_friction_lowers_the_limit_in_step_with_physics(load_script):
     low = stack_acceleration_limit([0.3] * len(chain))
     assert script.run_trial("nested", chain, 0.3, low).max_slip_m < 0.2 * SLIP_TOL
     assert script.run_trial("nested", chain, 0.3, stack_acceleration_limit([0.5] * len(chain))).max_slip_m > SLIP_TOL
+
+
+def test_the_world_physics_rate_slips_as_1_khz_does(load_script):
+    """The world's 500 Hz step tracking every second 1 ms sample gives the slips of one step per
+    sample at 1 kHz: the same riders hold (within 0.5 mm of each other) and the same slide."""
+    from scenes.world import DT
+
+    script = load_script("carry_slip")
+    assert DT > 0.001  # what this compares: the world's own, coarser step against 1 kHz
+    for name, friction, accel in (("tall: lid on a cup on a saucer", 0.5, 2.0),
+                                  ("nested: small bowl in a bowl on a plate", 0.3, 1.0)):
+        chain = script.STACKS[name]
+        fine = script.run_trial(name, chain, friction, accel, time_step=0.001)
+        ours = script.run_trial(name, chain, friction, accel)
+        assert (fine.max_slip_m > SLIP_TOL) == (ours.max_slip_m > SLIP_TOL), name
+        if fine.max_slip_m <= SLIP_TOL:
+            assert abs(fine.max_slip_m - ours.max_slip_m) < 0.0005, name
+        assert abs(fine.peak_acceleration - ours.peak_acceleration) < 0.1 * fine.peak_acceleration, name
