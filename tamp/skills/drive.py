@@ -11,10 +11,17 @@ from tamp.skills.alongside import run_alongside
 from tamp.skills.command import KINEMATIC, PHYSICS, Command, Infeasible, Motion
 from tamp.skills.planner import MotionPlanner
 
+HOME_TOL = 1e-4  # rad: an arm this close to home is there (physics holding it drifts by ~1e-6)
+
+
+def at_home(world) -> bool:
+    """Whether the arm stands at its tucked home configuration."""
+    return bool(np.abs(world.robot.arm_q() - world.config.home).max() <= HOME_TOL)
+
 
 def tuck(world, mp: MotionPlanner, label: str, mode: str = KINEMATIC, phase: str = "main") -> list[Motion]:
     """The arm home (no motion if it is there already); raises PlanningFailure."""
-    if np.abs(world.robot.arm_q() - world.config.home).max() <= 1e-6:
+    if at_home(world):
         return []
     return [mp.arm_to(world.config.home, mp.checker(), "transit", label, mode, phase)]
 

@@ -25,7 +25,7 @@ from tamp.motion.planning import PlanningFailure
 from tamp.skills.alongside import run_alongside
 from tamp.skills.candidates import LIFT, base_candidates, lifted, on_a_limit, same_base
 from tamp.skills.command import KINEMATIC, PHYSICS, Attach, Close, Command, Infeasible, Open
-from tamp.skills.drive import tuck
+from tamp.skills.drive import at_home, tuck
 from tamp.skills.planner import MotionPlanner
 
 Then = Callable[[], "Command | Infeasible"]
@@ -128,7 +128,7 @@ def _drive_to(world, mp: MotionPlanner, base, oid: str) -> list:
     """The drive to ``base``: with the arm where the last place left it when the straight line or a
     route round the table is free with it out (no tuck home and back out again), else tucked first."""
     arm = world.robot.arm_q()
-    if np.abs(arm - world.config.home).max() > 1e-6:
+    if not at_home(world):
         try:
             m = mp.drive(base, mp.checker("base"), f"drive to {oid} (arm out)", sample=False)
             return [m] if m is not None else []
@@ -151,7 +151,7 @@ def _plan(world, mp: MotionPlanner, oid: str, riders, support: str, base, g, q_p
         try:
             steps.append(mp.arm_to(q_pre, mp.checker(), "transit", f"pre-grasp {oid} ({g.name})"))
         except PlanningFailure:
-            if np.abs(world.robot.arm_q() - world.config.home).max() <= 1e-6:
+            if at_home(world):
                 raise
             # no way found from where the last place (or an arm-out drive) left the arm: by way of home
             steps += tuck(world, mp, f"tuck before the pre-grasp of {oid}")

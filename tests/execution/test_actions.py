@@ -5,6 +5,7 @@ import pybullet as pb
 
 from scenes.layout_sim import scene_from_categories
 from scenes.world import World
+from scenes.world_physics import settle
 from tamp.execution.actions import ActionExecutor
 from tamp.execution.motion_steps import StepRunner
 from tamp.grasps import place_on_surface
@@ -16,7 +17,7 @@ def test_a_slot_whose_centre_is_crowded_is_placed_a_few_millimetres_off_it():
     the place goes a few millimetres off the centre, away from it, inside the final check's 10 mm."""
     scene = scene_from_categories(["lid", "saucer"], 0, "crowded_slot")
     with World(scene) as w:
-        w.step(200)
+        settle(w, 0.2)
         mp = MotionPlanner(w)
         ex = ActionExecutor(w, mp, StepRunner(w))
         sx, sy = w.layout.slots["lid_0"]
@@ -30,7 +31,7 @@ def test_a_slot_whose_centre_is_crowded_is_placed_a_few_millimetres_off_it():
         w.set_object_pose("saucer_0", place_on_surface(x, sy, h))
         assert abs(_gap(w, "lid_0", "saucer_0") - 0.006) < 5e-4
         w.set_object_pose("lid_0", on_table)
-        w.step(300)
+        settle(w, 0.3)
         cmd = pick(w, mp, "lid_0")
         assert cmd
         ex.steps.execute(cmd)

@@ -56,7 +56,7 @@ def test_moved_bystanders_are_nudged_or_knocked_and_handled_objects_are_not_watc
 def test_the_final_check_holds_a_slotted_object_to_the_slot_bound(world, offset, ok):
     """An object nudged in its slot by a later place (more than the 10 mm placement precision, less
     than SLOT_TOL) is delivered; beyond SLOT_TOL both the in-slot and the rest record fail."""
-    from scenes.world_physics import CENTRE_TOL
+    from scenes.world_physics import CENTRE_TOL, settle
     from tamp.execution.checks import SLOT_TOL, final_records
 
     assert CENTRE_TOL < 0.015 < SLOT_TOL < 0.025
@@ -66,7 +66,7 @@ def test_the_final_check_holds_a_slotted_object_to_the_slot_bound(world, offset,
     pose[:3, 3] = [x + offset, y, world.support_surface("cabinet")]
     try:
         world.set_object_pose(oid, pose)
-        world.step(200)
+        settle(world, 0.2)
         records = {c.kind: c for c in final_records(world, [(oid,)])}
         assert records["in_slot"].ok is ok and records["rest"].ok is ok
         assert records["in_slot"].value == pytest.approx(offset, abs=0.002)

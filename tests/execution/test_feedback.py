@@ -6,6 +6,7 @@ from pathlib import Path
 
 import pytest
 
+from scenes.world_physics import settle
 from tamp.commands.run_cmd import main
 from tamp.execution.runner import RunOptions, execute_scene
 from tamp.relations import get_relations
@@ -83,7 +84,7 @@ def test_an_object_that_slides_off_its_support_after_release_is_recovered_and_th
         pose = w.object_pose(oid).copy()
         pose[:3, 3] = (free[0], free[1], w.support_surface("table"))
         w.objects[oid].set_pose(w.client, pose)
-        w.step(200)
+        settle(w, 0.2)
         pushed.append(oid)
         return [rest_record(w, oid, action.target)]
 

@@ -11,6 +11,7 @@ import pytest
 
 from robots.config import arm_limits
 from robots.kinematics import tcp_transform, transform
+from scenes.world_physics import settle
 from tamp.motion.carry_limits import (
     TORQUE_SAFETY,
     CarryLimit,
@@ -42,7 +43,7 @@ def _hold(world, oid: str, arm: np.ndarray) -> np.ndarray:
     world.set_object_pose(oid, world.robot.tcp_transform() @ RIM)
     world.attach(oid, riders=[])
     world.robot.hold()
-    world.step(1500)
+    settle(world, 1.5)
     return np.array([s[3] for s in pb.getJointStates(world.robot.body, world.robot.arm_joints,
                                                      physicsClientId=world.client)])
 

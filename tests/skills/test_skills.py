@@ -8,6 +8,7 @@ import pybullet as pb
 import pytest
 
 from scenes.world import World
+from scenes.world_physics import settle
 from tamp.execution.motion_steps import StepRunner
 from tamp.grasps import place_on_object
 from tamp.motion.world_adapter import collisions
@@ -42,7 +43,7 @@ def _state(world, held_tol=False, ids=None):
 @pytest.fixture(scope="module")
 def far_world():
     with World(far_object_scene()) as world:
-        world.step(200)
+        settle(world, 0.2)
         yield world
 
 
@@ -349,7 +350,7 @@ def test_an_object_at_the_table_edge_is_picked_from_a_pose_stepped_back():
     scene = replace(scene, layout=layout,
                     objects=tuple(replace(o, position=where[o.id], yaw=yaw[o.id]) for o in scene.objects))
     with World(scene) as world:
-        world.step(200)
+        settle(world, 0.2)
         mp = MotionPlanner(world)
         xy = world.object_pose("lid_0")[:2, 3]
         at_edge = [b for b in world.base_poses_near(xy, "table") if shoulder_distance(b, xy) < TOO_CLOSE]
@@ -372,11 +373,11 @@ def test_a_stack_is_not_placed_where_the_pose_above_passes_a_tall_neighbour_with
 
     scene = scene_from_categories(["tray", "cup", "pot"], 0, "beside")
     with World(scene) as world:
-        world.step(200)
+        settle(world, 0.2)
         tray = world.object_pose("tray_0")
         world.set_object_pose("cup_0", tray @ np.array([[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, world.rest_height("tray", "cup")],
                                                         [0, 0, 0, 1]]))
-        world.step(300)
+        settle(world, 0.3)
         mp = MotionPlanner(world)
         cmd = pick(world, mp, "tray_0", riders=("cup_0",))
         assert isinstance(cmd, Command)

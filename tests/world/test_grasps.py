@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from scenes.world_physics import settle
 from tamp.catalogue import CATALOGUE
 from tamp.execution.motion_steps import StepRunner
 from tamp.grasps import grasps_for, place_on_object, stack_poses
@@ -28,7 +29,7 @@ def all_categories_world():
     from scenes.world import World
 
     world = World(sim_scene(sorted(CATALOGUE), seed=4))
-    world.step(100)
+    settle(world, 0.1)
     yield world
     world.close()
 
@@ -86,7 +87,7 @@ def test_chord_pinch_closes_on_the_rim_and_lifts(all_categories_world, name):
     try:
         cmd, rise = _pick_and_lift(world, oid, grasp_filter=lambda g: g.kind == "chord")
         assert cmd.grasp.kind == "chord"
-        world.step(200)
+        settle(world, 0.2)
         assert any(rise == pytest.approx(h, abs=0.01) for h in (LIFT, LIFT / 2)), rise
     finally:
         if world.grasp is not None:
@@ -104,7 +105,6 @@ def test_rim_grasps_hold_the_object_where_the_grasp_model_says(make_world, name)
     TCP at the wall top's centre and hit a large plate's well on the way down; a cup's rim between
     its lid tabs is the wall alone, 5 mm off a wall-and-tab model). Every other rim grasp of a dish
     is checked, every one of a cup or mug (its tab and wall-only grasps alternate)."""
-    from scenes.world_physics import settle
 
     for g in [g for g in grasps_for(name) if g.kind == "rim"][::1 if name in ("cup", "mug") else 2]:
         world = make_world(sim_scene([name], seed=2))
