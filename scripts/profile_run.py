@@ -21,7 +21,7 @@ import time
 
 # bucket -> (file suffix, function name) of the entry points whose cumulative time it sums
 BUCKETS: dict[str, tuple[tuple[str, str], ...]] = {
-    "grouping + task plan": (("tamp/execution/runner.py", "plan_scene"),),
+    "grouping + task plan": (("tamp/execution/runner.py", "_plan_with_relations"),),
     "IK (incl. its collision checks)": (("robots/ik.py", "solve_ik"),),
     "OMPL + Cartesian planning (incl. collision)": (("tamp/motion/planning.py", "plan_joint_path"),
                                                     ("tamp/motion/planning.py", "plan_base_path"),
@@ -29,8 +29,7 @@ BUCKETS: dict[str, tuple[tuple[str, str], ...]] = {
     "trajectory timing (incl. blend re-checks)": (("tamp/motion/timing.py", "time_blended"),
                                                   ("tamp/motion/timing.py", "time_stop_at_waypoints")),
     "collision queries (inside the above)": (("tamp/motion/world_adapter.py", "is_collision_free"),
-                                             ("tamp/motion/collision.py", "__call__"),
-                                             ("tamp/motion/world_adapter.py", "__call__")),
+                                             ("tamp/motion/collision.py", "__call__")),
     "physics (stepSimulation)": (("~", "<built-in method pybullet.stepSimulation>"),),
 }
 
