@@ -21,6 +21,7 @@ from robots.config import load_robot_config
 from tamp.errors import TampInputError
 from tamp.motion.export import Event, MotionSegment, export_motion
 from tamp.motion.manifest import GripperEntry, MotionEntry, read_manifest
+from tamp.motion.program_clock import ProgramClock
 from tamp.motion.retime import as_timed, retime, timed_within
 from tamp.motion.run_check import check_manifest, check_run
 from tamp.motion.trajectory_file import read_trajectory_file
@@ -74,9 +75,7 @@ def load_events(run_dir: str | Path, speed_scale: float = 1.0, accel_scale: floa
     scaled = speed_scale != 1.0 or accel != 1.0
     events: list[Event] = []
     stretch: dict[int, float] = {}  # event index -> re-timed / recorded duration
-    start_at: dict[int, float] = {}  # motion event -> its start on the re-timed program's clock
-    free_at = {"arm": 0.0, "base": 0.0}  # when each group's last motion ends there
-    clock = 0.0  # when everything so far has ended
+    program = ProgramClock()  # the re-timed program's
     for e in manifest.events:
         if isinstance(e, GripperEntry):
             events.append(e.event)
@@ -91,17 +90,17 @@ def load_events(run_dir: str | Path, speed_scale: float = 1.0, accel_scale: floa
         else:
             timed, lim = as_timed(traj, e.timing), timed_within(traj, robot[e.group])
         stretch[e.index] = timed.duration / traj.duration if traj.duration > 0 else 1.0
-        partner, offset, start = e.concurrent_with, 0.0, clock
+        partner, offset, start = e.concurrent_with, 0.0, program.start()
         if partner is not None:
             # the same share of the partner's re-timed span, only where both stretched alike and the
             # group is free then: that is the alignment whose joint sweep was checked; else one after the other
-            aligned = start_at[partner] + round(e.offset_s * stretch[partner] / timed.dt) * timed.dt
-            if abs(stretch[e.index] - stretch[partner]) <= ALIKE * stretch[partner] and aligned >= free_at[e.group] - timed.dt / 2:
-                start, offset = aligned, aligned - start_at[partner]
+            aligned = program.start(partner, round(e.offset_s * stretch[partner] / timed.dt) * timed.dt)
+            if (abs(stretch[e.index] - stretch[partner]) <= ALIKE * stretch[partner]
+                    and aligned >= program.free_at[e.group] - timed.dt / 2):
+                start, offset = aligned, aligned - program.start_at[partner]
             else:
                 partner = None
-        start_at[e.index], free_at[e.group] = start, start + timed.duration
-        clock = max(clock, free_at[e.group])
+        program.run(e.index, e.group, start, timed.duration)
         events.append(MotionSegment(e.kind, timed, lim, speed_scale, e.label, accel if scaled else None,
                                     partner, offset))
     meta = dict(manifest.metadata)

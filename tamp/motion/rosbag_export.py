@@ -31,6 +31,7 @@ import numpy as np
 
 from robots.kinematics import yaw_to_quat
 from tamp.motion.export import Event, GripperEvent, MotionSegment
+from tamp.motion.program_clock import ProgramClock
 
 ARM_TOPIC = "/tamp/arm/joint_trajectory"
 BASE_TOPIC = "/tamp/base/trajectory"
@@ -112,7 +113,7 @@ def write_bag(
     types = store.types
     plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3
     counts = {ARM_TOPIC: 0, BASE_TOPIC: 0, GRIPPER_TOPIC: 0, EVENTS_TOPIC: 0}
-    clock_ns, width = 0, float(gripper_max_width)
+    program, width = ProgramClock(), float(gripper_max_width)  # in integer nanoseconds
     with Writer(Path(path), version=BAG_VERSION, storage_plugin=plugin) as writer:
         writer.set_custom_data("tamp.metadata", json.dumps(dict(metadata or {}), sort_keys=True))
         conns = {
@@ -127,24 +128,23 @@ def write_bag(
             writer.write(conns[topic], stamp, store.serialize_cdr(msg, msg.__msgtype__))
             counts[topic] += 1
 
-        starts: dict[int, int] = {}
         for index, ev in enumerate(events):
-            start = clock_ns
+            start = program.start()
             if isinstance(ev, MotionSegment) and ev.concurrent_with is not None:
                 # runs alongside that motion, from its offset (checked before writing)
-                start = starts[ev.concurrent_with] + round(ev.offset_s * 1e9)
-            starts[index] = start
+                start = program.start(ev.concurrent_with, round(ev.offset_s * 1e9))
             put(EVENTS_TOPIC, types["std_msgs/msg/String"](data=json.dumps(_event_record(index, ev))), start)
             if isinstance(ev, GripperEvent):
                 put(GRIPPER_TOPIC, types["control_msgs/msg/GripperCommand"](
                     position=ev.width / 2.0, max_effort=float(ev.force or 0.0)), start)
-                clock_ns += round(abs(width - ev.width) / ev.speed * 1e9) if ev.speed > 0 else 0
+                program.wait(index, round(abs(width - ev.width) / ev.speed * 1e9) if ev.speed > 0 else 0)
                 width = ev.width
                 continue
             if ev.kind == "base":
                 put(BASE_TOPIC, _base_message(types, ev), start)
             else:
                 put(ARM_TOPIC, _arm_message(types, ev), start)
-            clock_ns = max(clock_ns, start + (ev.trajectory.samples - 1) * round(ev.trajectory.dt * 1e9))
+            program.run(index, "base" if ev.kind == "base" else "arm", start,
+                        (ev.trajectory.samples - 1) * round(ev.trajectory.dt * 1e9))
     return {"bag": str(path), "storage": storage, "version": BAG_VERSION, "messages": counts,
-            "program_s": clock_ns / 1e9}
+            "program_s": program.now / 1e9}

@@ -35,6 +35,7 @@ from robots.kinematics import wrap_angle
 from robots.limits import JointLimits
 from tamp.errors import TampInputError
 from tamp.motion.manifest import GripperEntry, MotionEntry, RunManifest, read_manifest
+from tamp.motion.program_clock import ProgramClock
 from tamp.motion.trajectory import DT
 from tamp.motion.trajectory_file import LoadedTrajectory, check_trajectory_file
 
@@ -147,13 +148,11 @@ def check_manifest(manifest: RunManifest) -> RunSummary:
     open_approach: MotionEntry | None = None  # an approach with no gripper event after it yet
     last_gripper = -1
     last_motion: dict[str, MotionEntry] = {}
-    clock = 0.0  # program time when everything listed so far has ended
-    start_at: dict[int, float] = {}  # motion event -> its start on the program clock
-    free_at = {"arm": 0.0, "base": 0.0}  # when each group's last motion ends
+    program = ProgramClock()
 
     def result(problem: Problem | None) -> RunSummary:
         return RunSummary(manifest.run_dir, counts["arm"], counts["base"], counts["gripper"], seconds, problem,
-                          clock)
+                          float(program.now))
 
     for pos, e in enumerate(manifest.events):
         if e.index != pos:
@@ -186,13 +185,13 @@ def check_manifest(manifest: RunManifest) -> RunSummary:
             if partner is None or partner.index != e.concurrent_with or last_gripper > partner.index:
                 return result(Problem(e.index, f"{_describe(e)}: concurrent_with {e.concurrent_with} must name "
                                                f"the last {other} motion before it, with no gripper event between"))
-            start = start_at[e.concurrent_with] + e.offset_s
-            if start < free_at[e.group] - DT / 2:
+            start = program.start(e.concurrent_with, e.offset_s)
+            if start < program.free_at[e.group] - DT / 2:
                 return result(Problem(e.index, f"{_describe(e)}: starts at {start:.3f} s (offset_s {e.offset_s:g} "
                                                f"after event {e.concurrent_with}), before the {e.group}'s motion "
-                                               f"before it ends at {free_at[e.group]:.3f} s"))
+                                               f"before it ends at {program.free_at[e.group]:.3f} s"))
         else:
-            start = clock
+            start = program.start()
         if e.group in ends:
             prev, prev_entry = ends[e.group]
             gap = _join_gap(prev, traj.q[0], lim)
@@ -216,9 +215,7 @@ def check_manifest(manifest: RunManifest) -> RunSummary:
             open_approach = e if e.kind == "approach" else None
         ends[e.group] = (traj.q[-1].copy(), e)
         last_motion[e.group] = e
-        start_at[e.index] = start
-        free_at[e.group] = start + traj.duration
-        clock = max(clock, free_at[e.group])
+        program.run(e.index, e.group, start, traj.duration)
         counts[e.group] += 1
         seconds += traj.duration
     return result(None)
