@@ -10,8 +10,9 @@ time its extra motions took):
   (a stack already built below a is delivered as it is); if b cannot be picked now, b is
   *deferred* (the others go first: a neighbour may be in the way) and retried at the end;
 - ``grasp_stack`` fails: first *another slot* (the place after the grasp may be what fails), then
-  *unstack* the top rider (put back where it stood, its edge forbidden, regrouped later), down to
-  the bottom alone, which is deferred like b;
+  *unstack* the top rider (put back where it stood, its edge forbidden, and so are the edges to
+  every object of its category: the stack stands where its bottom stood, so one shaped alike would
+  block the grasp again; regrouped later), down to the bottom alone, which is deferred like b;
 - ``transport`` fails (no place in the slot from the real state): another slot; when no free slot
   takes the held stack, it is put back where its bottom stood, the grasp it was held with is not
   used for it again, and its top rider is taken off (edge forbidden, the rest delivered as it is,
@@ -341,15 +342,17 @@ class FeedbackLoop:
         return self._take_top_off(f, action, index, "put_back_unstack", "the stack put back on the table; ", cost)
 
     def _take_top_off(self, f: SkillFailure, action: Action, index: int, remedy: str, prefix: str,
-                      cost: float) -> list[Action]:
+                      cost: float, alike: tuple[str, ...] | list[str] = ()) -> list[Action]:
         """Take the top rider of the stack ``action`` names off the one below it (put back where it
-        stood), forbid that edge, deliver the rest as it is and regroup the others."""
+        stood), forbid that edge (and the edges to ``alike``, objects shaped like the top), deliver the
+        rest as it is and regroup the others."""
         objects = action.objects
         top, below = objects[-1], objects[-2]
         cost += self._remedy("unstack", (top,), below, lambda: self.ex.unstack(top, below))
-        self.forbidden.add((below, top))
+        self.forbidden.update((below, o) for o in (top, *alike))
+        also = f" (and {below} > {', '.join(alike)}: the same shape)" if alike else ""
         return self._regroup_after(f, action, index, tuple(objects[:-1]), remedy,
-                                   f"{prefix}{top} taken off {below} and put back; {below} > {top} forbidden", cost)
+                                   f"{prefix}{top} taken off {below} and put back; {below} > {top} forbidden{also}", cost)
 
     def _answer_stack(self, f: SkillFailure, action: Action, queue: list[Action], index: int) -> list[Action]:
         oid, below = action.objects[0], action.target
@@ -417,6 +420,9 @@ class FeedbackLoop:
         self._note(index, f.kind, f.infeasible.objects, f.infeasible.message(), remedy, detail, cost)
         return finishing + new
 
+    def _category(self, oid: str) -> str:
+        return self.scene.objects[self.scene.index_of()[oid]].category
+
     def _return_s(self) -> float:
         p = self.scene.params
         return p.L1 / p.v2
@@ -424,7 +430,11 @@ class FeedbackLoop:
     def _answer_grasp_stack(self, f: SkillFailure, action: Action, queue: list[Action], index: int) -> list[Action]:
         bottom, riders = action.objects[0], list(action.objects[1:])
         if riders:
-            return self._take_top_off(f, action, index, "unstack", "", 0.0)
+            # the stack stands where its bottom stood: any object shaped like the top (its category)
+            # would block the bottom's grasps in the same way, so none goes there again
+            top = riders[-1]
+            alike = [o for o in self.scene.ids if o != top and self._category(o) == self._category(top)]
+            return self._take_top_off(f, action, index, "unstack", "", 0.0, alike)
         if self.ex.can_pick(bottom):
             self._give_up(bottom, f"it can be picked but no free cabinet slot can take it: {f.infeasible.message()}",
                           index, "grasp_stack")

@@ -128,6 +128,37 @@ def test_a_held_stack_no_slot_takes_is_put_back_unstacked_and_everything_deliver
     assert np.all([c.ok for c in report.final_checks])
 
 
+def test_a_stack_whose_rider_blocks_the_bottoms_grasp_is_unstacked_once_for_every_rider_alike(monkeypatch):
+    """Fault injection: the cup cannot be grasped with anything on it (as when a lid's rim covers
+    the only grasps that reach it). The lid is taken off, and no other lid is stacked on that cup
+    again (it would block the grasp the same way): one unstack, everything delivered."""
+    import numpy as np
+
+    from tamp.execution import actions
+    from tamp.skills import Infeasible
+
+    real = actions.ActionExecutor.grasp_stack
+    refused: list[tuple[str, ...]] = []
+
+    def grasp_stack(self, action, xy, started=None):
+        if action.objects[0] == "cup_0" and len(action.objects) > 1:
+            refused.append(tuple(action.objects))
+            raise actions.SkillFailure("grasp_stack", Infeasible("pick", "no base pose and grasp of cup_0 gives "
+                                                                 "a feasible pick (injected)", action.objects))
+        return real(self, action, xy, started)
+
+    monkeypatch.setattr(actions.ActionExecutor, "grasp_stack", grasp_stack)
+    scene = sim_scene(["cup", "lid", "lid", "towel"])  # without the rule: both lids in turn (two unstacks)
+    report = execute_scene(scene, RunOptions(method="exact", progress=False))
+    assert set(refused) == {refused[0]}, refused  # one stack refused (at every slot tried), never a second
+    (replan,) = [r for r in report.replans if r.remedy == "unstack"]
+    first, other = refused[0][1], ({"lid_0", "lid_1"} - {refused[0][1]}).pop()
+    assert f"cup_0 > {first} forbidden (and cup_0 > {other}: the same shape)" in replan.detail
+    assert report.success, [f.message() for f in report.failures]
+    assert all(not (g[0] == "cup_0" and len(g) > 1) for g in report.groups)
+    assert np.all([c.ok for c in report.final_checks])
+
+
 def test_a_lone_object_no_slot_takes_is_put_back_and_picked_again_with_another_grasp(monkeypatch):
     """Fault injection: the first transport of the cup finds no slot (as when the grasp closed in
     physics holds it a little otherwise than planned). It is put back and picked again with a
