@@ -36,7 +36,7 @@ from tamp.scene import Scene
 
 # s: physics step (500 Hz). Trajectories stay on libfranka's 1 ms grid and physics follows every
 # second sample (scenes.world_physics.follow): the same slip and rest results as at 1 kHz
-# (scripts/carry_slip.py, tests/world/test_physics_rate.py) for 40 % less CPU per run.
+# (scripts/carry_slip.py, tests/scripts/test_carry_slip.py) for 40 % less CPU per run.
 DT = 0.002
 SOLVER_ITERATIONS = 100
 SPAWN_CLEARANCE = 0.0005  # m above the table when spawning (no initial penetration)

@@ -342,7 +342,7 @@ class FeedbackLoop:
         return self._take_top_off(f, action, index, "put_back_unstack", "the stack put back on the table; ", cost)
 
     def _take_top_off(self, f: SkillFailure, action: Action, index: int, remedy: str, prefix: str,
-                      cost: float, alike: tuple[str, ...] | list[str] = ()) -> list[Action]:
+                      cost: float, alike: tuple[str, ...] = ()) -> list[Action]:
         """Take the top rider of the stack ``action`` names off the one below it (put back where it
         stood), forbid that edge (and the edges to ``alike``, objects shaped like the top), deliver the
         rest as it is and regroup the others."""
@@ -420,9 +420,6 @@ class FeedbackLoop:
         self._note(index, f.kind, f.infeasible.objects, f.infeasible.message(), remedy, detail, cost)
         return finishing + new
 
-    def _category(self, oid: str) -> str:
-        return self.scene.objects[self.scene.index_of()[oid]].category
-
     def _return_s(self) -> float:
         p = self.scene.params
         return p.L1 / p.v2
@@ -433,7 +430,7 @@ class FeedbackLoop:
             # the stack stands where its bottom stood: any object shaped like the top (its category)
             # would block the bottom's grasps in the same way, so none goes there again
             top = riders[-1]
-            alike = [o for o in self.scene.ids if o != top and self._category(o) == self._category(top)]
+            alike = tuple(o for o in self.scene.ids if o != top and self.world.category(o) == self.world.category(top))
             return self._take_top_off(f, action, index, "unstack", "", 0.0, alike)
         if self.ex.can_pick(bottom):
             self._give_up(bottom, f"it can be picked but no free cabinet slot can take it: {f.infeasible.message()}",
