@@ -6,6 +6,11 @@ as long on average, and the worst 8.8-10.7 s instead of 11.8-17.8 s (three gener
 scripts/drive_round_table.py). A ring route is one candidate path per ring offset, tried
 (densely checked) after the straight line and before the sampling planner
 (:func:`tamp.motion.planning.plan_base_path`'s ``routes``), for drives between two sides of the table.
+
+Drives between the table and a pose away from it (the cabinet) leave the ring where the straight
+line to the goal is free (:func:`exit_routes`): a carry from the far side of the table to the
+cabinet with the arm out, where the sampling planner's path wound and turned the base half a turn
+and back, took 11.8-13.7 s (generated scene n15 H5 seed 10401, `hrl`).
 """
 
 from __future__ import annotations
@@ -70,6 +75,26 @@ def ring_route(start_xy, goal_xy, center, half_size, offset: float, cut: float =
     return np.vstack([p0, *inner, p1])
 
 
+def exit_routes(start_xy, goal_xy, center, half_size, offset: float, cut: float = CORNER_CUT) -> list[np.ndarray]:
+    """Interior xy points of drives from ``start_xy`` at the table to ``goal_xy`` away from it: onto
+    the ring (straight out to its nearest point, or diagonally to the first vertex), along it either
+    way through one vertex or more (up to half the ring and one more), then straight to the goal;
+    shortest first."""
+    poly = ring(center, half_size, offset, cut)
+    lengths = np.linalg.norm(np.roll(poly, -1, axis=0) - poly, axis=1)
+    at = np.concatenate([[0.0], np.cumsum(lengths)[:-1]])
+    total = float(lengths.sum())
+    p0, t0 = _project(poly, np.asarray(start_xy, float))
+    out = []
+    for sign in (1.0, -1.0):  # counter-clockwise, clockwise
+        ahead = sorted((k for k in range(len(poly)) if (sign * (at[k] - t0)) % total > 1e-9),
+                       key=lambda k, sg=sign: (sg * (at[k] - t0)) % total)
+        for n in range(1, len(poly) // 2 + 2):
+            through = [poly[k] for k in ahead[:n]]
+            out += [np.vstack([p0, *through]), np.vstack(through)]
+    return sorted(out, key=lambda xy: _length(start_xy, xy, goal_xy))
+
+
 NEAR = max(RING_OFFSETS)  # m from the table's edges within which a base counts as standing at the table
 
 
@@ -83,15 +108,29 @@ def _off_table(world, xy) -> float:
 def table_routes(world):
     """``routes(start, goal)`` for base planning on ``world``: between two poses at the table on
     different sides of it, ring routes per :data:`RING_OFFSETS`, first cutting diagonally onto and
-    off the ring (fewer corners), then straight out and in; none otherwise (a drive to the cabinet
-    keeps the sampling planner's path: the ring's way out to the cabinet was 4-9 s longer)."""
+    off the ring (fewer corners), then straight out and in; between a pose at the table and one
+    away from it (the cabinet), either way, :func:`exit_routes` per offset, shortest first; none
+    between two poses on the same side."""
     t = world.layout.table
     half = (t.size[0] / 2, t.size[1] / 2)
 
     def routes(start: np.ndarray, goal: np.ndarray) -> list[np.ndarray]:
-        if max(_off_table(world, start), _off_table(world, goal)) > NEAR or side_of(world, start) == side_of(world, goal):
+        near_start, near_goal = _off_table(world, start) <= NEAR, _off_table(world, goal) <= NEAR
+        if near_start and near_goal:
+            if side_of(world, start) == side_of(world, goal):
+                return []
+            return [ring_route(start[:2], goal[:2], t.center, half, off, straight_out=out)
+                    for out in (False, True) for off in RING_OFFSETS]
+        if near_start == near_goal:  # both away from the table
             return []
-        return [ring_route(start[:2], goal[:2], t.center, half, off, straight_out=out)
-                for out in (False, True) for off in RING_OFFSETS]
+        at_table, away = (start, goal) if near_start else (goal, start)
+        exits = [(off, xy) for off in RING_OFFSETS for xy in exit_routes(at_table[:2], away[:2], t.center, half, off)]
+        exits.sort(key=lambda e: _length(at_table[:2], e[1], away[:2]))
+        return [xy if near_start else xy[::-1] for _, xy in exits]
 
     return routes
+
+
+def _length(a, xy: np.ndarray, b) -> float:
+    """The length of the polyline from ``a`` through ``xy`` to ``b``."""
+    return float(np.linalg.norm(np.diff(np.vstack([np.asarray(a, float)[:2], xy, np.asarray(b, float)[:2]]), axis=0), axis=1).sum())

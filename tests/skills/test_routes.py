@@ -5,7 +5,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from tamp.motion.planning import first_invalid_on_path, plan_base_path
-from tamp.skills.routes import ring, ring_route
+from tamp.skills.routes import exit_routes, ring, ring_route
 
 CENTER, HALF = (0.5, -0.2), (1.5, 0.4)
 
@@ -79,3 +79,68 @@ def test_base_planning_drives_round_a_table_on_the_route():
     fallback = plan_base_path(start, goal, blocked, bounds, yaw_bounds=(-2 * np.pi, 2 * np.pi), routes=routes)
     assert fallback.stats.planner != "route"
     assert first_invalid_on_path(fallback.waypoints, blocked, 0.02) is None  # at the planning resolution
+
+
+def test_exit_routes_leave_the_ring_for_the_goal_shortest_first():
+    """From the far side of the table to a point beyond its other side: every candidate runs on
+    the ring and then straight to the goal, shortest first, both ways round."""
+    hx, hy = HALF
+    start = (CENTER[0] + 0.4, CENTER[1] - hy - 0.7)
+    goal = (CENTER[0] + 0.3, CENTER[1] + hy + 5.0)
+    routes = exit_routes(start, goal, CENTER, HALF, 0.7)
+    assert routes and all(on_ring(p, 0.7) for xy in routes for p in xy)
+    lengths = [np.linalg.norm(np.diff(np.vstack([start, xy, goal]), axis=0), axis=1).sum() for xy in routes]
+    assert lengths == sorted(lengths)
+    ends = {int(np.sign(xy[-1][0] - CENTER[0])) for xy in routes if abs(xy[-1][0] - CENTER[0]) > hx}
+    assert ends == {-1, 1}  # round either end of the table
+
+
+def test_base_planning_leaves_the_table_on_an_exit_route():
+    """A drive from the table's far side to a goal beyond its other side takes the shortest free
+    exit route (not the sampling planner), and the reverse drive the same way back."""
+    hx, hy = HALF
+    robot = 0.3
+
+    def free(q):
+        x, y = q[0] - CENTER[0], q[1] - CENTER[1]
+        return bool(abs(x) > hx + robot or abs(y) > hy + robot)
+
+    start = np.array([CENTER[0] + 0.9, CENTER[1] - hy - 0.35, np.pi / 2])
+    goal = np.array([CENTER[0] + 0.3, CENTER[1] + hy + 5.0, np.pi / 2])
+    bounds = ((-5.0, 6.0), (-3.0, 7.0))
+
+    def routes(s, g):
+        at_table = s[1] < CENTER[1] + hy + 1.0
+        a, b = (s, g) if at_table else (g, s)
+        out = exit_routes(a[:2], b[:2], CENTER, HALF, 0.7)
+        return out if at_table else [xy[::-1] for xy in out]
+
+    there = plan_base_path(start, goal, free, bounds, yaw_bounds=(-2 * np.pi, 2 * np.pi), routes=routes)
+    assert there.stats.planner == "route"
+    assert first_invalid_on_path(there.waypoints, free, 0.005) is None
+    assert there.waypoints[:, 0].max() > CENTER[0] + hx  # round the +x end, the nearer one
+    back = plan_base_path(goal, start, free, bounds, yaw_bounds=(-2 * np.pi, 2 * np.pi), routes=routes)
+    assert back.stats.planner == "route"
+    assert first_invalid_on_path(back.waypoints, free, 0.005) is None
+    np.testing.assert_allclose(back.waypoints[1:-1][::-1, :2], there.waypoints[1:-1, :2])
+
+
+def test_table_routes_offer_exits_between_the_table_and_a_pose_away_from_it():
+    """table_routes: exit routes (reversed for the drive back) between a standing pose at the table
+    and one far from it, ring routes between two sides, nothing along one side or far from it."""
+    from types import SimpleNamespace
+
+    from tamp.skills.routes import table_routes
+
+    table = SimpleNamespace(center=CENTER, size=(2 * HALF[0], 2 * HALF[1]))
+    routes = table_routes(SimpleNamespace(layout=SimpleNamespace(table=table)))
+    hx, hy = HALF
+    near = np.array([CENTER[0] + 0.4, CENTER[1] - hy - 0.6, np.pi / 2])
+    away = np.array([CENTER[0], CENTER[1] + hy + 5.0, np.pi / 2])
+    out = routes(near, away)
+    assert out and all(any(on_ring(p, off) for off in (0.7, 0.85, 1.0)) for xy in out for p in xy)
+    assert [xy[::-1].tolist() for xy in out] == [xy.tolist() for xy in routes(away, near)]
+    other_side = np.array([CENTER[0] - 0.4, CENTER[1] + hy + 0.6, -np.pi / 2])
+    assert len(routes(near, other_side)) == 6  # the ring routes: 3 offsets x 2 ways onto the ring
+    assert routes(near, near + np.array([0.3, 0.0, 0.0])) == []
+    assert routes(away, away + np.array([1.0, 0.0, 0.0])) == []
