@@ -1,12 +1,14 @@
-"""Base drives between standing poses round a scene's table: timed duration with the ring routes
-(tamp.skills.routes) against the sampling planner alone, on the same pairs in one run.
+"""Base drives between standing poses round a scene's table, and between the table and the
+cabinet: timed duration with the routes (tamp.skills.routes: ring and exit routes) against the
+sampling planner alone, on the same pairs in one run.
 
-    python scripts/drive_round_table.py scene.json [--pairs 60] [--seed 0] [--json out.json]
+    python scripts/drive_round_table.py scene.json [--pairs 60] [--cabinet-pairs 0] [--seed 0] [--json out.json]
 
-Standing poses are the world's (`World.base_poses_near`) near random points on the table; each
-pair is driven with the arm at home, once with the routes and once without (RRTConnect, the same
-OMPL seed for both), and the drives that change sides of the table are summarised (the others
-are straight lines either way).
+Standing poses are the world's (`World.base_poses_near`) near random points on the table (and,
+with ``--cabinet-pairs``, near random cabinet slots); each pair is driven with the arm at home,
+once with the routes and once without (RRTConnect, the same OMPL seed for both), and summarised
+by kind: drives that change sides of the table, drives along one side (straight lines either
+way) and drives between the table and the cabinet (either way).
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ import sys
 import numpy as np
 
 
-def measure(scene_path: str, pairs: int, seed: int) -> list[dict]:
+def measure(scene_path: str, pairs: int, seed: int, cabinet_pairs: int = 0) -> list[dict]:
     from scenes.world import World
     from tamp.motion.planning import PlanningFailure, seed_planners
     from tamp.scene import load_scene
@@ -31,16 +33,22 @@ def measure(scene_path: str, pairs: int, seed: int) -> list[dict]:
     with World(load_scene(scene_path)) as w:
         t = w.layout.table
         points = [np.array([rng.uniform(-t.size[0] / 2, t.size[0] / 2) + t.center[0],
-                            rng.uniform(-0.3, 0.3) * t.size[1] + t.center[1]]) for _ in range(max(2, pairs // 4))]
+                            rng.uniform(-0.3, 0.3) * t.size[1] + t.center[1]]) for _ in range(max(2, (pairs + cabinet_pairs) // 4))]
         poses = [p for xy in points for p in w.base_poses_near(xy, "table")[:2]]
+        slots = list(w.layout.slots.values())
+        at_cabinet = [w.base_poses_near(slots[rng.integers(len(slots))], "cabinet")[0] for _ in range(cabinet_pairs)]
         home = w.config.home
-        for _ in range(pairs):
-            a, b = poses[rng.integers(len(poses))], poses[rng.integers(len(poses))]
+        jobs = [(poses[rng.integers(len(poses))], poses[rng.integers(len(poses))], False) for _ in range(pairs)]
+        for c in at_cabinet:
+            a = poses[rng.integers(len(poses))]
+            jobs.append((a, c, True) if rng.integers(2) == 0 else (c, a, True))
+        for a, b, cabinet in jobs:
             w.set_robot(base=a, arm=home)
             free = MotionPlanner(w).checker("base")
             if not (free(a) and free(b)):
                 continue
-            row = {"start": a.round(3).tolist(), "goal": b.round(3).tolist(), "cross_side": side_of(w, a) != side_of(w, b)}
+            row = {"start": a.round(3).tolist(), "goal": b.round(3).tolist(),
+                   "cross_side": not cabinet and side_of(w, a) != side_of(w, b), "cabinet": cabinet}
             for label, routes in (("routes", True), ("sampled", False)):
                 seed_planners(seed + 1)
                 w.set_robot(base=a, arm=home)
@@ -61,13 +69,16 @@ def measure(scene_path: str, pairs: int, seed: int) -> list[dict]:
     return rows
 
 
+def _kind(row: dict) -> str:
+    return "cabinet" if row.get("cabinet") else "cross_side" if row["cross_side"] else "same_side"
+
+
 def summary(rows: list[dict]) -> dict:
     out = {}
-    for cross in (True, False):
-        sub = [r for r in rows if r["cross_side"] == cross and "duration_s" in r["routes"] and "duration_s" in r["sampled"]]
+    for key in ("cross_side", "same_side", "cabinet"):
+        sub = [r for r in rows if _kind(r) == key and "duration_s" in r["routes"] and "duration_s" in r["sampled"]]
         if not sub:
             continue
-        key = "cross_side" if cross else "same_side"
         out[key] = {"drives": len(sub)}
         for label in ("sampled", "routes"):
             d = [r[label]["duration_s"] for r in sub]
@@ -82,11 +93,16 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("scene")
     ap.add_argument("--pairs", type=int, default=60)
+    ap.add_argument("--cabinet-pairs", type=int, default=0, help="drives between the table and the cabinet")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--json", default=None)
     args = ap.parse_args(argv)
-    rows = measure(args.scene, args.pairs, args.seed)
-    result = {"scene": args.scene, "pairs": args.pairs, "seed": args.seed, "summary": summary(rows), "drives": rows}
+    if args.pairs < 0 or args.cabinet_pairs < 0 or args.pairs + args.cabinet_pairs == 0:
+        print("error: --pairs and --cabinet-pairs: counts >= 0, at least one pair in all", file=sys.stderr)
+        return 2
+    rows = measure(args.scene, args.pairs, args.seed, args.cabinet_pairs)
+    result = {"scene": args.scene, "pairs": args.pairs, "cabinet_pairs": args.cabinet_pairs, "seed": args.seed,
+              "summary": summary(rows), "drives": rows}
     print(json.dumps(result["summary"], indent=2))
     if args.json:
         from tamp.atomic_write import write_json_atomic
