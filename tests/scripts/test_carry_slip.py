@@ -41,3 +41,19 @@ def test_the_world_physics_rate_slips_as_1_khz_does(load_script):
         if fine.max_slip_m <= SLIP_TOL:
             assert abs(fine.max_slip_m - ours.max_slip_m) < 0.0005, name
         assert abs(fine.peak_acceleration - ours.peak_acceleration) < 0.1 * fine.peak_acceleration, name
+
+
+def test_solver_iterations_reach_the_carry_world(load_script):
+    """--solver-iterations sets the physics engine of the trial's world (default: the world's)."""
+    import pybullet as pb
+
+    from scenes.world import SOLVER_ITERATIONS
+
+    script = load_script("carry_slip")
+    chain = script.STACKS["flat: plate on a tray"]
+    for asked, expected in ((None, SOLVER_ITERATIONS), (37, 37)):
+        world, _, _ = script._carry_world(chain, 0.5, solver_iterations=asked)
+        try:
+            assert pb.getPhysicsEngineParameters(physicsClientId=world.client)["numSolverIterations"] == expected
+        finally:
+            world.close()
