@@ -39,6 +39,7 @@ from tamp.scene import Scene
 # (scripts/carry_slip.py, tests/scripts/test_carry_slip.py) for 40 % less CPU per run.
 DT = 0.002
 SOLVER_ITERATIONS = 100
+SOLVER_RESIDUAL = 1e-7  # the solver stops iterating once its residual is below this (PyBullet's default)
 SPAWN_CLEARANCE = 0.0005  # m above the table when spawning (no initial penetration)
 REST_CONTACT = 0.002  # m: an object this close above another rests on it (stack_above)
 CONSTRAINT_FORCE = 2000.0  # N: the grasp constraint's maximum force
@@ -83,6 +84,7 @@ class World:
         gui: bool = False,
         time_step: float = DT,
         solver_iterations: int = SOLVER_ITERATIONS,
+        solver_residual: float = SOLVER_RESIDUAL,
         config: RobotConfig | None = None,
         source: str = "scene",
     ):
@@ -90,6 +92,7 @@ class World:
         self.layout = validate_sim_scene(scene, source)
         self.time_step = float(time_step)
         self.solver_iterations = int(solver_iterations)
+        self.solver_residual = float(solver_residual)
         self.gui = gui
         self._config = config
         self.client = pb.connect(pb.GUI if gui else pb.DIRECT)
@@ -105,7 +108,7 @@ class World:
         pb.setGravity(0, 0, -9.81, physicsClientId=c)
         pb.setPhysicsEngineParameter(
             fixedTimeStep=self.time_step, numSolverIterations=self.solver_iterations,
-            deterministicOverlappingPairs=1, physicsClientId=c,
+            solverResidualThreshold=self.solver_residual, deterministicOverlappingPairs=1, physicsClientId=c,
         )
         self.floor = build_floor(c)
         self.table = build_table(c, self.layout.table)

@@ -43,9 +43,10 @@ class Trial:
     max_slip_m: float
 
 
-def _carry_world(categories, friction: float, time_step: float | None = None, solver_iterations: int | None = None):
+def _carry_world(categories, friction: float, time_step: float | None = None, solver_iterations: int | None = None,
+                 solver_residual: float | None = None):
     """A world with the stack held beside the hand in free floor space; returns (world, bottom, riders).
-    ``time_step``, ``solver_iterations``: the physics settings (default: the world's)."""
+    ``time_step``, ``solver_iterations``, ``solver_residual``: the physics settings (default: the world's)."""
     import pybullet as pb
 
     from robots.ik import solve_ik
@@ -55,7 +56,8 @@ def _carry_world(categories, friction: float, time_step: float | None = None, so
     from tamp.catalogue import CATALOGUE
 
     scene = scene_from_categories(categories, 0, "carry_slip")
-    physics = {k: v for k, v in (("time_step", time_step), ("solver_iterations", solver_iterations)) if v is not None}
+    physics = {k: v for k, v in (("time_step", time_step), ("solver_iterations", solver_iterations),
+                                 ("solver_residual", solver_residual)) if v is not None}
     world = World(scene, **physics)
     for ob in world.objects.values():
         for link in range(-1, pb.getNumJoints(ob.body, physicsClientId=world.client)):
@@ -86,14 +88,14 @@ def _rel(world, bottom, riders):
 
 
 def run_trial(name: str, categories, friction: float, acceleration: float, time_step: float | None = None,
-              solver_iterations: int | None = None) -> Trial:
+              solver_iterations: int | None = None, solver_residual: float | None = None) -> Trial:
     """One carry (see the module docstring)."""
     from robots.config import base_limits
     from scenes.world_physics import follow
     from tamp.motion.carry_limits import scaled_base_limits
     from tamp.motion.timing import time_stop_at_waypoints
 
-    world, bottom, riders = _carry_world(categories, friction, time_step, solver_iterations)
+    world, bottom, riders = _carry_world(categories, friction, time_step, solver_iterations, solver_residual)
     try:
         before = _rel(world, bottom, riders)
         start = world.robot.base_pose()
@@ -132,17 +134,20 @@ def main(argv=None) -> int:
     ap.add_argument("--time-step", type=float, help="physics step in s (default: the world's, scenes.world.DT)")
     ap.add_argument("--solver-iterations", type=int,
                     help="physics solver iterations per step (default: the world's, scenes.world.SOLVER_ITERATIONS)")
+    ap.add_argument("--solver-residual", type=float,
+                    help="the residual at which the solver stops iterating (default: the world's, scenes.world.SOLVER_RESIDUAL)")
     ap.add_argument("--json", help="write every trial here")
     args = ap.parse_args(argv)
     bad = [s for s in args.stacks if s not in STACKS]
     if bad or any(not 0 < f <= 2 for f in args.frictions) or any(a <= 0 for a in args.accelerations) \
             or (args.time_step is not None and not 0 < args.time_step <= 0.01) \
-            or (args.solver_iterations is not None and not 1 <= args.solver_iterations <= 1000):
+            or (args.solver_iterations is not None and not 1 <= args.solver_iterations <= 1000) \
+            or (args.solver_residual is not None and not 0 < args.solver_residual <= 1):
         print(f"error: stacks must be among {list(STACKS)}, frictions in (0, 2], accelerations > 0, "
-              "--time-step in (0, 0.01] s, --solver-iterations in 1-1000", file=sys.stderr)
+              "--time-step in (0, 0.01] s, --solver-iterations in 1-1000, --solver-residual in (0, 1]", file=sys.stderr)
         return 2
     jobs = [(s, f, a) for s in args.stacks for f in args.frictions for a in sorted(args.accelerations)]
-    trials = [run_trial(s, STACKS[s], f, a, args.time_step, args.solver_iterations)
+    trials = [run_trial(s, STACKS[s], f, a, args.time_step, args.solver_iterations, args.solver_residual)
               for s, f, a in tqdm(jobs, file=sys.stderr, desc="carries")]
     print(f"{'stack':42s} {'mu':>4s} {'a lim':>6s} {'a peak':>7s} {'slip mm':>8s}")
     for t in trials:

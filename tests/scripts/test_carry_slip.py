@@ -43,17 +43,20 @@ def test_the_world_physics_rate_slips_as_1_khz_does(load_script):
         assert abs(fine.peak_acceleration - ours.peak_acceleration) < 0.1 * fine.peak_acceleration, name
 
 
-def test_solver_iterations_reach_the_carry_world(load_script):
-    """--solver-iterations sets the physics engine of the trial's world (default: the world's)."""
+def test_solver_settings_reach_the_carry_world(load_script):
+    """--solver-iterations and --solver-residual set the physics engine of the trial's world
+    (default: the world's)."""
     import pybullet as pb
 
-    from scenes.world import SOLVER_ITERATIONS
+    from scenes.world import SOLVER_ITERATIONS, SOLVER_RESIDUAL
 
     script = load_script("carry_slip")
     chain = script.STACKS["flat: plate on a tray"]
-    for asked, expected in ((None, SOLVER_ITERATIONS), (37, 37)):
-        world, _, _ = script._carry_world(chain, 0.5, solver_iterations=asked)
+    for iterations, residual in ((None, None), (37, 1e-3)):
+        world, _, _ = script._carry_world(chain, 0.5, solver_iterations=iterations, solver_residual=residual)
         try:
-            assert pb.getPhysicsEngineParameters(physicsClientId=world.client)["numSolverIterations"] == expected
+            params = pb.getPhysicsEngineParameters(physicsClientId=world.client)
+            assert params["numSolverIterations"] == (iterations or SOLVER_ITERATIONS)
+            assert world.solver_residual == (residual or SOLVER_RESIDUAL)
         finally:
             world.close()
