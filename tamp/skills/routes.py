@@ -76,16 +76,16 @@ def ring_route(start_xy, goal_xy, center, half_size, offset: float, cut: float =
 
 
 def exit_routes(start_xy, goal_xy, center, half_size, offset: float, cut: float = CORNER_CUT) -> list[np.ndarray]:
-    """Interior xy points of drives from ``start_xy`` at the table to ``goal_xy`` away from it: onto
-    the ring (straight out to its nearest point, or diagonally to the first vertex), along it either
-    way through one vertex or more (up to half the ring and one more), then straight to the goal;
-    shortest first."""
+    """Interior xy points of drives from ``start_xy`` at the table to ``goal_xy`` away from it:
+    straight out to the ring's nearest point and on to the goal; or onto the ring (straight out, or
+    diagonally to the first vertex), along it either way through one vertex or more (up to half the
+    ring and one more), then straight to the goal; shortest first."""
     poly = ring(center, half_size, offset, cut)
     lengths = np.linalg.norm(np.roll(poly, -1, axis=0) - poly, axis=1)
     at = np.concatenate([[0.0], np.cumsum(lengths)[:-1]])
     total = float(lengths.sum())
     p0, t0 = _project(poly, np.asarray(start_xy, float))
-    out = []
+    out = [p0[None, :]]  # backing out of the table first (an arm reaching over it)
     for sign in (1.0, -1.0):  # counter-clockwise, clockwise
         ahead = sorted((k for k in range(len(poly)) if (sign * (at[k] - t0)) % total > 1e-9),
                        key=lambda k, sg=sign: (sg * (at[k] - t0)) % total)
@@ -124,9 +124,9 @@ def table_routes(world):
         if near_start == near_goal:  # both away from the table
             return []
         at_table, away = (start, goal) if near_start else (goal, start)
-        exits = [(off, xy) for off in RING_OFFSETS for xy in exit_routes(at_table[:2], away[:2], t.center, half, off)]
-        exits.sort(key=lambda e: _length(at_table[:2], e[1], away[:2]))
-        return [xy if near_start else xy[::-1] for _, xy in exits]
+        exits = sorted((xy for off in RING_OFFSETS for xy in exit_routes(at_table[:2], away[:2], t.center, half, off)),
+                       key=lambda xy: _length(at_table[:2], xy, away[:2]))
+        return [xy if near_start else xy[::-1] for xy in exits]
 
     return routes
 

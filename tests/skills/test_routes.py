@@ -144,3 +144,24 @@ def test_table_routes_offer_exits_between_the_table_and_a_pose_away_from_it():
     assert len(routes(near, other_side)) == 6  # the ring routes: 3 offsets x 2 ways onto the ring
     assert routes(near, near + np.array([0.3, 0.0, 0.0])) == []
     assert routes(away, away + np.array([1.0, 0.0, 0.0])) == []
+
+
+def test_a_drive_away_from_the_table_backs_out_first_where_it_must():
+    """From the cabinet's side of the table, with sideways motion forbidden near the table (an arm
+    reaching over it would sweep its objects), the drive backs straight out to the ring first."""
+    hx, hy = HALF
+    start = np.array([CENTER[0] + 0.2, CENTER[1] + hy + 0.35, -np.pi / 2])
+    goal = np.array([CENTER[0] + 2.5, CENTER[1] + hy + 5.0, -np.pi / 2])
+
+    def free(q):
+        near = q[1] - (CENTER[1] + hy) < 0.6
+        return bool(not near or abs(q[0] - start[0]) < 0.05)
+
+    def routes(s, g):
+        return exit_routes(s[:2], g[:2], CENTER, HALF, 0.7)
+
+    assert len(routes(start, goal)[0]) == 1  # the shortest: straight out to the ring, then to the goal
+    res = plan_base_path(start, goal, free, ((-5.0, 6.0), (-3.0, 7.0)), yaw_bounds=(-2 * np.pi, 2 * np.pi),
+                         routes=routes, attempts=0)
+    assert res.stats.planner == "route" and len(res.waypoints) == 3
+    np.testing.assert_allclose(res.waypoints[1, :2], [start[0], CENTER[1] + hy + 0.7])
