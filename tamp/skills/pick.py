@@ -121,7 +121,8 @@ def _look_ahead(world, mp: MotionPlanner, oid: str, riders, support: str, base, 
                 world.set_robot(arm=q_grasp)
         else:
             return Infeasible("pick", "lift: no straight line up", (oid,))
-        return then()
+        with mp.feasibility_only():  # only whether it is feasible: its command is not kept
+            return then()
 
 
 def _drive_to(world, mp: MotionPlanner, base, oid: str) -> list:
