@@ -109,14 +109,32 @@ def test_the_exported_run_passes_the_whole_program_check(run):
     assert summary.arm_motions > 0 and summary.base_motions > 0 and summary.gripper_events > 0
 
 
-def test_motions_carrying_riders_record_the_slowed_limits_they_were_timed_within(run):
+@pytest.fixture(scope="module")
+def slippery_run(tmp_path_factory):
+    """The same scene with its stack at friction 0.3 (a carry limit of 0.66 m/s^2, below the base's
+    own 1 m/s^2, so every carrying drive is slowed), executed with an export."""
+    from dataclasses import replace
+
+    import scenes.objects_geometry as geometry
+
+    out = tmp_path_factory.mktemp("slippery")
+    with pytest.MonkeyPatch.context() as mp:  # the bodies' friction, in physics and in their specs
+        slippery = {cat: replace(geometry.CATALOGUE[cat], friction=0.3) for cat in STACK_SCENE[:3]}
+        mp.setattr(geometry, "CATALOGUE", {**geometry.CATALOGUE, **slippery})
+        scene = sim_scene(STACK_SCENE)
+        report = execute_scene(scene, RunOptions(export_dir=str(out / "export"), progress=False))
+    return scene, report, out / "export"
+
+
+def test_motions_carrying_riders_record_the_slowed_limits_they_were_timed_within(slippery_run):
     """The carry of the 3-high stack is timed within its friction limit: its export header records
     those slowed base limits (not the robot's), and tamp export re-times from them."""
     from robots.config import base_limits
     from tamp.motion.retime import retime, timed_within
     from tamp.motion.trajectory_file import read_trajectory_file
 
-    _, report, export = run
+    _, report, export = slippery_run
+    assert report.success, report.failures
     events = json.loads((export / "manifest.json").read_text())["events"]
     carry = next(s for a in report.actions if a.kind == "transport" and len(a.objects) == 3
                  for s in a.steps if s.kind == "base")
