@@ -121,8 +121,7 @@ def _look_ahead(world, mp: MotionPlanner, oid: str, riders, support: str, base, 
                 world.set_robot(arm=q_grasp)
         else:
             return Infeasible("pick", "lift: no straight line up", (oid,))
-        with mp.feasibility_only():  # only whether it is feasible: its command is not kept
-            return then()
+        return then()
 
 
 def _drive_to(world, mp: MotionPlanner, base, oid: str) -> list:

@@ -146,8 +146,7 @@ def _plan(world, mp: MotionPlanner, oid: str, support: str, base, q_pre, tcp, op
         stage = "transfer"
         steps.append(mp.arm_to(q_pre, mp.checker(held_clearance=above_gap if physics else 0.0), "transfer",
                                f"above the place of {oid}", mode))
-        if mp.timed:  # kinematic carries only; merging never makes a command infeasible
-            steps = run_alongside(world, steps, held_clearance=CARRY_CLEARANCE)
+        steps = run_alongside(world, steps, held_clearance=CARRY_CLEARANCE)  # kinematic carries only
         stage = "lower"
         steps.append(mp.arm_line(tcp, mp.checker(allowed=[(oid, support)],
                                                  held_clearance=LOWER_CLEARANCE if physics else 0.0),
@@ -197,9 +196,8 @@ def _carry_drive(world, mp: MotionPlanner, oid: str, support: str, base, mode: s
 
     out = attempt(False, mode == PHYSICS)  # with riders the arm stays as it is, sampled if need be
     if isinstance(out, PlanningFailure) and mode != PHYSICS:
-        with mp.feasibility_only(False):  # the choice compares real durations
-            options = [o for o in (attempt(False, True), attempt(True, False)) if not isinstance(o, PlanningFailure)]
-            out = min(options, key=lambda o: o[1]) if options else attempt(True, True)
+        options = [o for o in (attempt(False, True), attempt(True, False)) if not isinstance(o, PlanningFailure)]
+        out = min(options, key=lambda o: o[1]) if options else attempt(True, True)
     if isinstance(out, PlanningFailure):
         raise out
     steps, _, end_base, end_arm = out

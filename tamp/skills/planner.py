@@ -7,9 +7,6 @@ The one door from the skills to the motion layer (tamp.motion.pipeline) and to t
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-from contextlib import contextmanager
-
 import numpy as np
 
 from robots.kinematics import wrap_angle
@@ -45,7 +42,6 @@ class MotionPlanner:
         self.world, self.planner, self.time_limit = world, planner, time_limit
         self.limits, self.base_limits = world.config.arm, world.config.base  # the world's robot config
         self.friction_limited = True  # carrying drives keep the stack within its friction limit
-        self.timed = True  # off while a command is planned only to know it is feasible (feasibility_only)
         self.kinematics = WorldKinematics(world)
         self.routes = table_routes(world)  # drives round the table (tamp.skills.routes)
         t, c = world.layout.table, world.layout.cabinet
@@ -54,20 +50,6 @@ class MotionPlanner:
         y_lo = min(t.center[1] - t.size[1] / 2, c.center[1] - c.size[1] / 2) - BASE_MARGIN
         y_hi = max(t.center[1] + t.size[1] / 2, c.center[1] + c.size[1] / 2) + BASE_MARGIN
         self.base_bounds = ((x_lo, x_hi), (y_lo, y_hi))
-
-    @contextmanager
-    def feasibility_only(self, on: bool = True) -> Iterator[None]:
-        """Within it (``on``) motions keep their checked path's stop-at-waypoint timing: no blend and
-        no carrying drive's slowing, with their re-checks. For a command planned only to know that it
-        is feasible (a pick's look-ahead, which keeps no command): the fallback timing always exists,
-        so feasibility, end states and the planners' random draws are the same. ``on`` False: timed as
-        usual within (a choice between options by their durations). Riders' arm timing stays (it can
-        make a motion infeasible)."""
-        before, self.timed = self.timed, not on
-        try:
-            yield
-        finally:
-            self.timed = before
 
     def checker(self, group: str = "arm", allowed=(), held_clearance: float = 0.0):
         """A collision checker for the world as it is now (make a new one after attach/detach);
@@ -87,7 +69,7 @@ class MotionPlanner:
         Blended timing; physics motions (friction-held riders) stop at their waypoints, as drives do."""
         start = self.world.robot.arm_q()
         m = plan_timed_joint_motion(start, np.asarray(goal, dtype=float), is_valid, self.limits, kind,
-                                    self.planner, self.time_limit, blended=(mode == KINEMATIC and self.timed))
+                                    self.planner, self.time_limit, blended=(mode == KINEMATIC))
         m = self._rider_timed(m, mode)
         self.world.set_robot(arm=m.trajectory.q[-1])
         return Motion("arm", kind, m, label, mode, phase)
@@ -163,9 +145,9 @@ class MotionPlanner:
             return None
         from tamp.motion.carry_limits import carry_limit_of
 
-        carry = carry_limit_of(self.world) if mode == PHYSICS and self.friction_limited and self.timed else None
+        carry = carry_limit_of(self.world) if mode == PHYSICS and self.friction_limited else None
         m = plan_timed_base_motion(start, goal, is_valid, self.base_limits, self.base_bounds, self.planner,
-                                   self.time_limit, blended=self.timed, carry=carry, routes=self.routes,
+                                   self.time_limit, blended=True, carry=carry, routes=self.routes,
                                    attempts=3 if sample else 0)
         self.world.set_robot(base=m.trajectory.q[-1])
         return Motion("base", "base", m, label, mode, phase)

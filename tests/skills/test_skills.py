@@ -407,31 +407,3 @@ def test_a_stack_is_not_placed_where_the_pose_above_passes_a_tall_neighbour_with
         assert not refused and any(r.startswith(f"above the place: {NEIGHBOUR} {CARRY_CLEARANCE * 1000:.0f} mm")
                                    for r, _ in refused.counts), refused
         assert isinstance(results[0.030], Command)
-
-
-def test_a_pick_look_ahead_plans_only_feasibility_and_a_drive_keeps_its_checked_path(far_world):
-    """A pick's look-ahead runs with the planner in feasibility-only mode (its command is not kept),
-    and only there: a drive planned so has the stop-at-waypoint timing of the same checked path
-    (same end) that the timed drive blends through."""
-    world = far_world
-    mp = MotionPlanner(world)
-    seen = []
-
-    def then():
-        seen.append(mp.timed)
-        return Infeasible("place", "nowhere (test)", ("cup_0",))
-
-    pick(world, mp, "cup_0", then=then, then_tries=1)
-    assert seen and not any(seen) and mp.timed
-    goal = world.robot.base_pose() + np.array([0.4, -0.3, 0.0])
-    with world.saved():
-        timed = mp.drive(goal, mp.checker("base"), "probe")
-    with world.saved(), mp.feasibility_only():
-        plain = mp.drive(goal, mp.checker("base"), "probe")
-        with mp.feasibility_only(False):
-            assert mp.timed
-        assert not mp.timed
-    assert mp.timed
-    assert timed.motion.trajectory.timing == "blended" and plain.motion.trajectory.timing == "stop_at_waypoints"
-    np.testing.assert_array_equal(timed.motion.path.waypoints, plain.motion.path.waypoints)
-    np.testing.assert_allclose(timed.motion.trajectory.q[-1], plain.motion.trajectory.q[-1], atol=1e-6)
