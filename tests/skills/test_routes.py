@@ -20,6 +20,12 @@ def on_ring(p, offset, cut=0.3, tol=1e-9) -> bool:
     return False
 
 
+def off_the_table(q, robot: float = 0.3) -> bool:
+    """A base ``robot`` m in radius (a square) is clear of the table."""
+    x, y = q[0] - CENTER[0], q[1] - CENTER[1]
+    return bool(abs(x) > HALF[0] + robot or abs(y) > HALF[1] + robot)
+
+
 def test_ring_is_a_cut_rectangle_outside_the_table():
     poly = ring(CENTER, HALF, 0.7, 0.3) - CENTER
     assert len(poly) == 8
@@ -56,11 +62,7 @@ def test_base_planning_drives_round_a_table_on_the_route():
     """A drive from one long side of a table to the other: the straight line is blocked, the ring
     route is free and is taken (not the sampling planner's path); a blocked route falls back to it."""
     hx, hy = HALF
-    robot = 0.3
-
-    def free(q):
-        x, y = q[0] - CENTER[0], q[1] - CENTER[1]
-        return bool(abs(x) > hx + robot or abs(y) > hy + robot)
+    free = off_the_table
 
     start = np.array([CENTER[0] + 0.6, CENTER[1] - hy - 0.35, np.pi / 2])
     goal = np.array([CENTER[0] - 0.4, CENTER[1] + hy + 0.35, -np.pi / 2])
@@ -99,11 +101,7 @@ def test_base_planning_leaves_the_table_on_an_exit_route():
     """A drive from the table's far side to a goal beyond its other side takes the shortest free
     exit route (not the sampling planner), and the reverse drive the same way back."""
     hx, hy = HALF
-    robot = 0.3
-
-    def free(q):
-        x, y = q[0] - CENTER[0], q[1] - CENTER[1]
-        return bool(abs(x) > hx + robot or abs(y) > hy + robot)
+    free = off_the_table
 
     start = np.array([CENTER[0] + 0.9, CENTER[1] - hy - 0.35, np.pi / 2])
     goal = np.array([CENTER[0] + 0.3, CENTER[1] + hy + 5.0, np.pi / 2])
