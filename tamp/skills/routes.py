@@ -51,15 +51,19 @@ def _project(poly: np.ndarray, xy: np.ndarray) -> tuple[np.ndarray, float]:
     return best, best_t
 
 
+def _stations(poly: np.ndarray) -> tuple[np.ndarray, float]:
+    """Each vertex's distance along the closed polygon ``poly`` from vertex 0, and its perimeter."""
+    lengths = np.linalg.norm(np.roll(poly, -1, axis=0) - poly, axis=1)
+    return np.concatenate([[0.0], np.cumsum(lengths)[:-1]]), float(lengths.sum())
+
+
 def ring_route(start_xy, goal_xy, center, half_size, offset: float, cut: float = CORNER_CUT,
                straight_out: bool = True) -> np.ndarray:
     """Interior xy points of a drive from ``start_xy`` to ``goal_xy`` round the ring: out to the
     ring (straight out to its nearest point, or with ``straight_out`` off diagonally to the first
     ring vertex on the way), along it the shorter way, in to the goal (likewise)."""
     poly = ring(center, half_size, offset, cut)
-    lengths = np.linalg.norm(np.roll(poly, -1, axis=0) - poly, axis=1)
-    at = np.concatenate([[0.0], np.cumsum(lengths)[:-1]])  # each vertex's distance along the ring
-    total = float(lengths.sum())
+    at, total = _stations(poly)
     (p0, t0), (p1, t1) = _project(poly, np.asarray(start_xy, float)), _project(poly, np.asarray(goal_xy, float))
     forward = (t1 - t0) % total
     if forward <= total / 2:
@@ -81,9 +85,7 @@ def exit_routes(start_xy, goal_xy, center, half_size, offset: float, cut: float 
     diagonally to the first vertex), along it either way through one vertex or more (up to half the
     ring and one more), then straight to the goal; shortest first."""
     poly = ring(center, half_size, offset, cut)
-    lengths = np.linalg.norm(np.roll(poly, -1, axis=0) - poly, axis=1)
-    at = np.concatenate([[0.0], np.cumsum(lengths)[:-1]])
-    total = float(lengths.sum())
+    at, total = _stations(poly)
     p0, t0 = _project(poly, np.asarray(start_xy, float))
     out = [p0[None, :]]  # backing out of the table first (an arm reaching over it)
     for sign in (1.0, -1.0):  # counter-clockwise, clockwise

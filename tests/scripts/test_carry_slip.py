@@ -44,8 +44,8 @@ def test_the_world_physics_rate_slips_as_1_khz_does(load_script):
 
 
 def test_solver_settings_reach_the_carry_world(load_script):
-    """--solver-iterations and --solver-residual set the physics engine of the trial's world
-    (default: the world's)."""
+    """--solver-iterations reaches the trial's physics engine and --solver-residual its world
+    (PyBullet does not report the residual back); both default to the world's."""
     import pybullet as pb
 
     from scenes.world import SOLVER_ITERATIONS, SOLVER_RESIDUAL
