@@ -103,6 +103,7 @@ class CollisionChecker:
         self.held_clearance = float(held_clearance)
         self.gap_bodies = tuple(sorted(frozenset(gap_bodies) & self._obstacle_set))
         self.gap_start = dict(gap_start or {})
+        self._links: dict[int, range] = {}  # body -> its link indices (the base is -1)
 
     def with_method(self, method: str) -> CollisionChecker:
         """The same checker answering with the other method (for the agreement benchmark)."""
@@ -197,10 +198,10 @@ class CollisionChecker:
         """Held bodies closer than ``held_clearance`` to a gap body (or, for a pair in ``gap_start``,
         closer than at the start); an AABB test leaves out the far pairs (closest points cost ~4 us)."""
         cid, c = self.client, self.held_clearance
-        boxes = np.array([pb.getAABB(b, physicsClientId=cid) for b in self.gap_bodies]).reshape(-1, 2, 3)
+        boxes = np.array([self._aabb(b) for b in self.gap_bodies]).reshape(-1, 2, 3)
         hits: list[Hit] = []
         for att in self.attachments:
-            lo, hi = pb.getAABB(att.body, physicsClientId=cid)
+            lo, hi = self._aabb(att.body)
             near = np.flatnonzero(np.all(boxes[:, 0] - c <= hi, axis=1) & np.all(boxes[:, 1] + c >= lo, axis=1))
             for k in near:
                 other = self.gap_bodies[k]
@@ -214,6 +215,16 @@ class CollisionChecker:
                         if first:
                             return hits
         return hits
+
+    def _aabb(self, body: int) -> np.ndarray:
+        """The box (2 x 3: low, high corner) round every link of ``body``: a compound of more than
+        16 parts spans two links (scenes.objects), and its base link's box alone missed up to 8 mm of
+        a small bowl's rim (a tray lowered beside it pushed it 56 mm: generated scene n9 H4 seed 10537)."""
+        links = self._links.get(body)
+        if links is None:
+            links = self._links[body] = range(-1, pb.getNumJoints(body, physicsClientId=self.client))
+        boxes = np.array([pb.getAABB(body, link, physicsClientId=self.client) for link in links])
+        return np.array([boxes[:, 0].min(axis=0), boxes[:, 1].max(axis=0)])
 
     def in_collision(self, q: np.ndarray) -> bool:
         t0 = time.perf_counter()

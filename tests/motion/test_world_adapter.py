@@ -200,3 +200,55 @@ def test_held_objects_keep_their_clearance_to_other_objects(world, method):
     finally:
         world.detach()
         world.reset()
+
+
+
+
+
+def test_held_gaps_see_every_link_of_a_compound(world):
+    """The clearance's box pre-filter covers every link of a body: a compound of more than 16 parts
+    spans two links. A held object brought within the gap of each such compound from 16 sides is
+    found by held_gaps every time (the base link's box alone missed 3 of 64 here)."""
+    import pybullet as pb
+
+    cid, clearance = world.client, 0.008
+    links = {b.body: range(-1, pb.getNumJoints(b.body, physicsClientId=cid)) for b in world.objects.values()}
+
+    def box(body: int) -> np.ndarray:
+        boxes = np.array([pb.getAABB(body, k, physicsClientId=cid) for k in links[body]])
+        return np.array([boxes[:, 0].min(axis=0), boxes[:, 1].max(axis=0)])
+
+    def gap(a: int, b: int) -> float:
+        return min(c[8] for c in pb.getClosestPoints(a, b, 1.0, physicsClientId=cid))
+
+    held = next(o for o in sorted(world.objects) if len(links[world.objects[o].body]) == 1)
+    hb = world.objects[held].body
+    world.set_robot(arm=world.config.home)
+    grip = world.robot.tcp_transform()
+    grip[2, 3] -= 0.05
+    world.set_object_pose(held, grip)
+    world.attach(held, riders=[])
+    compounds = [o for o, b in world.objects.items() if len(links[b.body]) > 1]
+    assert compounds, "the scene has no compound of more than 16 parts"
+    found = within = 0
+    try:
+        for oid in compounds:
+            tb, start = world.objects[oid].body, world.object_pose(oid)
+            centre = box(hb).mean(axis=0) - box(tb).mean(axis=0)
+            for angle in np.linspace(0.0, 2 * np.pi, 16, endpoint=False):
+                side = np.array([np.cos(angle), np.sin(angle), 0.0])
+                pose = start.copy()
+                pose[:3, 3] += centre + 0.4 * side
+                for _ in range(4):  # towards the held object until 5 mm apart
+                    world.set_object_pose(oid, pose)
+                    pose[:3, 3] -= (gap(hb, tb) - 0.005) * side
+                world.set_object_pose(oid, pose)
+                if gap(hb, tb) >= clearance:
+                    continue
+                within += 1
+                found += (hb, tb) in world_checker(world, held_clearance=clearance).held_gaps()
+            world.set_object_pose(oid, start)
+        assert within >= 12 * len(compounds) and found == within, (found, within)  # the base link's box alone: 61 of 64
+    finally:
+        world.detach()
+        world.reset()
