@@ -123,16 +123,16 @@ def heldout_errors(runs: Sequence[Run], k: int = 5, seed: int = 0) -> tuple[dict
     for fold in folds(len(runs), k, seed):
         held = set(fold.tolist())
         train = [r for i, r in enumerate(runs) if i not in held]
-        if not train:
-            continue
-        model = fit_model(train)
-        for i in sorted(held):
-            r = runs[i]
-            if not r.complete or r.report.replans:  # a re-planned run did not execute its plan
-                continue
-            rows.append({"scene": r.scene.name, "method": r.method, "executed_s": r.executed_s,
-                         **predictions(model, r)})
+        if train:
+            rows += prediction_rows(fit_model(train), [runs[i] for i in sorted(held)])
     return summarise_errors(rows), rows
+
+
+def prediction_rows(model: CalibratedModel, runs: Sequence[Run]) -> list[dict[str, Any]]:
+    """One row per complete run of ``runs`` that executed its plan (no re-plan: a re-planned run did
+    not), with ``model``'s predictions: scores a model on runs it was not fitted to."""
+    return [{"scene": r.scene.name, "method": r.method, "executed_s": r.executed_s, **predictions(model, r)}
+            for r in runs if r.complete and not r.report.replans]
 
 
 def summarise_errors(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:

@@ -1,9 +1,11 @@
-"""``tamp calibrate RESULTS... -o model.json [--kfold K] [--png FIG]``: fit the time model to executed runs.
+"""``tamp calibrate RESULTS... -o model.json [--kfold K] [--png FIG] [--test MORE...]``: fit the time model to executed runs.
 
 RESULTS: batch folders (``tamp batch run --out``) or batch result files; every executed run is
 data (the paper form uses the complete ones, the richer form every action that succeeded). Prints the fitted constants and the k-fold held-out error per method of the paper
 model (scene constants), the fitted paper form and the fitted richer form; writes the model
 (``--time-model`` of group / task / run / batch run) and optionally the planned-vs-executed PNG.
+``--test``: batch results the fit does not see (e.g. other scene seeds), scored by the model fitted
+on all of RESULTS: the error held out by seed, beside the k-fold's.
 """
 
 from __future__ import annotations
@@ -22,6 +24,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--kfold", type=int, default=5, help="folds for the held-out error (default 5)")
     p.add_argument("--png", type=output_file, help="planned vs executed per held-out run, paper vs calibrated model, y = x")
     p.add_argument("--heldout-json", type=output_file, help="write the held-out prediction per run here")
+    p.add_argument("--test", nargs="+", default=[], metavar="RESULTS",
+                   help="batch folders or result files kept out of the fit (other seeds): scored by the fitted model")
     p.set_defaults(func=_run)
 
 
@@ -43,13 +47,23 @@ def load_runs(paths: list[str]):
             for r in results if r.report is not None]
 
 
+def _print_errors(errors: dict) -> None:
+    print(f"  {'method':<10} {'runs':>4}  {'paper (scene)':>16}  {'paper (fitted)':>16}  {'rich (fitted)':>16}")
+    for name, e in errors.items():
+        cols = "  ".join(f"{e[c]['mae_s']:8.2f} ({e[c]['mape_pct']:5.1f})" for c in ("paper_default", "paper_fit", "rich_fit"))
+        print(f"  {name:<10} {e['runs']:>4}  {cols}")
+
+
 def _run(args: argparse.Namespace) -> int:
-    from tamp.calibration.fit import calibrate
+    from tamp.calibration.fit import calibrate, prediction_rows, summarise_errors
     from tamp.calibration.model import save_model
 
     if args.kfold < 2:
         raise TampInputError(f"--kfold {args.kfold}: must be >= 2")
     runs = load_runs(args.results)
+    tests = load_runs(args.test) if args.test else []
+    if args.test and not any(r.complete and not r.report.replans for r in tests):
+        raise TampInputError(f"--test {' '.join(args.test)}: no complete run without a re-plan to score")
     complete = sum(r.complete for r in runs)
     if complete < 2:
         raise TampInputError(f"{' '.join(args.results)}: {complete} successful run(s); calibration needs at least 2")
@@ -67,10 +81,12 @@ def _run(args: argparse.Namespace) -> int:
         print(f"rich {kind:<11} " + ", ".join(f"{t} = {c:.3f}" for t, c in zip(RICH_TERMS[kind], coef, strict=True)))
     print(f"held-out error ({model.fit['kfold']}-fold over {len(runs)} runs, {complete} complete; "
           "complete held-out runs scored): MAE s (MAPE %)")
-    print(f"  {'method':<10} {'runs':>4}  {'paper (scene)':>16}  {'paper (fitted)':>16}  {'rich (fitted)':>16}")
-    for name, e in model.fit["heldout"].items():
-        cols = "  ".join(f"{e[c]['mae_s']:8.2f} ({e[c]['mape_pct']:5.1f})" for c in ("paper_default", "paper_fit", "rich_fit"))
-        print(f"  {name:<10} {e['runs']:>4}  {cols}")
+    _print_errors(model.fit["heldout"])
+    if tests:
+        scored = prediction_rows(model, tests)
+        print(f"held out by seed (--test: {len(tests)} runs, {len(scored)} complete without a re-plan scored, "
+              f"by the model fitted on all {len(runs)}): MAE s (MAPE %)")
+        _print_errors(summarise_errors(scored))
     if args.png:
         from tamp.calibration.plot import planned_vs_executed_png
 

@@ -63,3 +63,31 @@ def test_calibrate_bad_input(tmp_path, capsys):
     assert main(["calibrate", str(tmp_path / "empty"), "-o", str(tmp_path / "m.json")]) == 2
     assert "at least 2" in capsys.readouterr().err
     assert not (tmp_path / "m.json").exists()
+
+
+def test_calibrate_scores_runs_held_out_by_seed(tmp_path, capsys):
+    """``--test``: runs the fit does not see are scored by the model fitted on the rest; runs that
+    follow the fitted durations exactly score 0 %, and a test set of other durations does not."""
+    import shutil
+
+    _synthetic_batch(tmp_path / "b")
+    tasks = sorted((tmp_path / "b" / "tasks").glob("*.json"))
+    (tmp_path / "fit" / "tasks").mkdir(parents=True)
+    (tmp_path / "test" / "tasks").mkdir(parents=True)
+    for k, f in enumerate(tasks):
+        shutil.copy(f, tmp_path / ("test" if k % 5 == 0 else "fit") / "tasks" / f.name)
+    model = tmp_path / "m.json"
+    assert main(["calibrate", str(tmp_path / "fit"), "-o", str(model), "--test", str(tmp_path / "test")]) == 0
+    out = capsys.readouterr().out
+    assert f"held out by seed (--test: 2 runs, 2 complete without a re-plan scored, by the model fitted on all {len(tasks) - 2})" in out
+    table = out.split("held out by seed")[1]
+    assert "all" in table and "(  0.0)" in table.split("all")[1]
+    for f in (tmp_path / "test" / "tasks").glob("*.json"):  # slower than the fit says: an error shows
+        d = json.loads(f.read_text())
+        for a in d["report"]["actions"]:
+            a["executed_s"] *= 1.1
+        f.write_text(json.dumps(d))
+    assert main(["calibrate", str(tmp_path / "fit"), "-o", str(model), "--test", str(tmp_path / "test")]) == 0
+    assert "(  9.1)" in capsys.readouterr().out.split("held out by seed")[1].split("all")[1]
+    assert main(["calibrate", str(tmp_path / "fit"), "-o", str(model), "--test", str(tmp_path / "none")]) == 2
+    assert "no such batch folder" in capsys.readouterr().err
