@@ -10,6 +10,8 @@ objects, are within reach.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 from robots.kinematics import shoulder_distance, wrap_angle
@@ -86,19 +88,20 @@ def drive_estimate(world, a: np.ndarray, b: np.ndarray) -> float:
     return cost + (AROUND_THE_TABLE if side_of(world, a) != side_of(world, b) else 0.0)
 
 
-def shared_bases(world, xy, then_xy, current: np.ndarray, later=()) -> list[np.ndarray]:
+def shared_bases(world, xy, then_xy, current: np.ndarray, later: Sequence = ()) -> list[np.ndarray]:
     """Standing poses for a pick at ``xy`` followed by a place at ``then_xy`` on the table, cheapest
     estimated driving first: a pose within :data:`REACH` of both costs the drive to it, any other
-    the drive to it plus the carry between the two points and :data:`DRIVE_START`; so a stack is built without driving
-    between its pick and its place when a nearby pose serves both. ``later``: the points of the
-    stack's objects still to be picked after this one (its next stack ops); a pose out of reach of
-    one of them also costs the drive from it to the nearest pose that reaches it, plus
-    :data:`DRIVE_START` (that drive starts and stops on its own, where the drive to here is part of
-    one already under way), so a stack whose objects one side of the table serves is built from
-    that side (the drive back from the cabinet
-    stopped on the table's cabinet side for the first object and a lid on the other side took a
-    6.7 s drive round the table: generated scene n15 H4 seed 10509, exact). The candidates are
-    :func:`base_candidates` for ``xy`` and the standing poses near the midpoint."""
+    the drive to it plus the carry between the two points and :data:`DRIVE_START`; so a stack is
+    built without driving between its pick and its place when a nearby pose serves both.
+
+    ``later``: the points of the stack's objects still to be picked after this one (its next stack
+    ops). A pose out of reach of one of them also costs the drive from it to the nearest pose that
+    reaches it, plus :data:`DRIVE_START` (that drive starts and stops on its own, where the drive to
+    here is part of one already under way), so a stack whose objects one side of the table serves
+    is built from that side: the drive back from the cabinet stopped on the table's cabinet side for
+    a stack's first object, and a lid on the other side then took a 6.7 s drive round the table
+    (generated scene n15 H4 seed 10509, exact). The candidates are :func:`base_candidates` for
+    ``xy`` and the standing poses near the midpoint."""
     xy, then_xy = np.asarray(xy, float), np.asarray(then_xy, float)
     carry = float(np.linalg.norm(then_xy - xy))
     middle = world.base_poses_near((xy + then_xy) / 2, "table")
