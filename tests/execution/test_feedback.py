@@ -70,8 +70,8 @@ def test_an_object_that_slides_off_its_support_after_release_is_recovered_and_th
     real_stack = actions.ActionExecutor.stack
     pushed: list[str] = []
 
-    def stack_then_slide(self, action, reached=None):
-        checks = real_stack(self, action, reached)
+    def stack_then_slide(self, action, reached=None, later=()):
+        checks = real_stack(self, action, reached, later)
         if pushed:
             return checks
         oid = action.objects[0]
@@ -252,7 +252,7 @@ def test_a_drive_back_that_cannot_start_the_next_pick_drives_to_face_it_instead(
 
     tried: list[str] = []
 
-    def nothing_from_here(self, action, xy=None):
+    def nothing_from_here(self, action, xy=None, later=()):
         tried.append(action.objects[0])
         return None
 
