@@ -20,8 +20,6 @@ Remedial actions the task layer asks for: :meth:`ActionExecutor.put_back`, :meth
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-
 import numpy as np
 
 from robots.kinematics import yaw_of
@@ -138,32 +136,27 @@ class ActionExecutor:
         return checks
 
     # --- the task plan's actions --------------------------------------------------------------
-    def _stack_pick(self, action: Action, near=None, later: Sequence[str] = ()) -> Command | Infeasible:
+    def _stack_pick(self, action: Action, near=None) -> Command | Infeasible:
         """The pick a stack action starts with, planned from the state now; standing poses ordered
-        by the driving they cost from ``near`` (default: where the base stands), counting the drives
-        the stack's ``later`` objects (picked after this one) would need from there."""
+        by the driving they cost from ``near`` (default: where the base stands)."""
         oid, below = action.objects[0], action.target
         w = self.world
         near = w.robot.base_pose() if near is None else near
-        bases = shared_bases(w, w.object_pose(oid)[:2, 3], w.object_pose(below)[:2, 3], near,
-                             [w.object_pose(o)[:2, 3] for o in later])
+        bases = shared_bases(w, w.object_pose(oid)[:2, 3], w.object_pose(below)[:2, 3], near)
         return self._plan_pick(oid, then=lambda: self.place_on(oid, below, LOOK_AHEAD_BASES), bases=bases)
 
-    def _start_pick(self, action: Action, xy=None, near=None, later: Sequence[str] = ()) -> Command | Infeasible:
+    def _start_pick(self, action: Action, xy=None, near=None) -> Command | Infeasible:
         """Plan the pick a stack or grasp_stack action (its slot at ``xy``) starts with, standing poses
-        ordered from ``near`` (default: where the base stands; a stack's ``later`` objects: see
-        :meth:`_stack_pick`), and run its reach phase if feasible."""
-        cmd = (self._stack_pick(action, near, later) if action.kind == "stack"
-               else self._grasp_stack_pick(action, xy, near))
+        ordered from ``near`` (default: where the base stands), and run its reach phase if feasible."""
+        cmd = self._stack_pick(action, near) if action.kind == "stack" else self._grasp_stack_pick(action, xy, near)
         if cmd:
             self.steps.execute(cmd, REACH)
         return cmd
 
-    def stack(self, action: Action, reached: Command | None = None, later: Sequence[str] = ()) -> list[CheckRecord]:
-        """Pick ``b`` (the rest of ``reached`` when the drive back ran its reach phase) and put it on
-        ``a``; ``later``: the stack's objects picked after it (where to stand: :meth:`_stack_pick`)."""
+    def stack(self, action: Action, reached: Command | None = None) -> list[CheckRecord]:
+        """Pick ``b`` (the rest of ``reached`` when the drive back ran its reach phase) and put it on ``a``."""
         oid, below = action.objects[0], action.target
-        reached = self._start_pick(action, later=later) if reached is None else reached
+        reached = self._start_pick(action) if reached is None else reached
         if not reached:
             raise SkillFailure("stack", reached)
         self._pick("stack", oid, reached=reached)
@@ -219,13 +212,12 @@ class ActionExecutor:
         for the drive back to tuck on its way."""
         return self._put_down(cmd, (MAIN, HOME) if tuck_home else MAIN)
 
-    def go_back_to_pick(self, action: Action, xy=None, later: Sequence[str] = ()) -> Command | None:
+    def go_back_to_pick(self, action: Action, xy=None) -> Command | None:
         """Drive back to the table as the start of ``action``'s pick (a stack, or a grasp_stack
         with its slot at ``xy``): that pick is planned from here and its reach phase (drive to its
         standing pose with the arm on its way to the pre-grasp) executed; returns the command for
-        ``action`` to finish, or None (nothing moved) when no such pick is feasible from here.
-        ``later``: a stack's objects picked after it (:meth:`_stack_pick`)."""
-        cmd = self._start_pick(action, xy, self._return_goals(action.objects[0])[0], later)  # as a plain drive back would stop
+        ``action`` to finish, or None (nothing moved) when no such pick is feasible from here."""
+        cmd = self._start_pick(action, xy, self._return_goals(action.objects[0])[0])  # as a plain drive back would stop
         return cmd if cmd else None
 
     def _return_goals(self, upcoming: str | None) -> list[np.ndarray]:

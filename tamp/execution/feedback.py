@@ -47,12 +47,6 @@ SLOT_TRIES = 3  # alternative slots tried when a stack's place in its slot is in
 REGRASPS = 2  # new grasps an object gets after no slot took the one it was held with, before it is given up
 
 
-def later_in_stack(action: Action, queue: list[Action]) -> tuple[str, ...]:
-    """The objects that the stack ops queued after ``action`` in its stack pick (where to stand
-    for ``action`` counts the drives they would need)."""
-    return tuple(a.objects[0] for a in queue if a.kind == "stack" and a.group == action.group)
-
-
 @dataclass
 class RunState:
     """What the loop has done so far (returned to the runner for the report)."""
@@ -155,7 +149,7 @@ class FeedbackLoop:
                 self.progress(action)
             try:
                 if action.kind == "stack":
-                    checks = self.ex.stack(action, reached[1] if reached else None, later_in_stack(action, queue))
+                    checks = self.ex.stack(action, reached[1] if reached else None)
                 elif action.kind == "grasp_stack":
                     checks = self._grasp_stack(action, index, self._reserved(queue), reached)
                 elif action.kind == "transport":
@@ -259,8 +253,7 @@ class FeedbackLoop:
                 keys = self.slots.choices(nxt.objects[0], 1, self._reserved(queue[1:]))  # as _grasp_stack will
                 key = keys[0] if keys else None
             if nxt.kind == "stack" or key is not None:
-                cmd = self.ex.go_back_to_pick(nxt, None if key is None else self.slots.slots[key],
-                                              later_in_stack(nxt, queue[1:]))
+                cmd = self.ex.go_back_to_pick(nxt, None if key is None else self.slots.slots[key])
                 if cmd is not None:
                     return key, cmd
         upcoming = next((b.objects[0] for b in queue if b.kind in ("stack", "grasp_stack")), None)

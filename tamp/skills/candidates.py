@@ -4,13 +4,10 @@ Base poses: the current one first, then the world's standing poses near the targ
 (:meth:`scenes.world.World.base_poses_near`: all four sides of the table), those on the robot's
 current side of the table first so a reachable object does not send the robot around the table.
 For a stack op (a pick followed by a place on the table), :func:`shared_bases` orders them by the
-driving they cost, preferring a pose from which both the pick and the place, and the stack's later
-objects, are within reach.
+driving they cost, preferring a pose from which both the pick and the place are within reach.
 """
 
 from __future__ import annotations
-
-from collections.abc import Sequence
 
 import numpy as np
 
@@ -77,8 +74,6 @@ def base_candidates(world, xy, surface: str, current: np.ndarray, step_back: boo
 
 AROUND_THE_TABLE = 2.0  # m added to a drive's estimate when it changes the side of the table (corners to go round)
 TURN_COST = 0.5  # m of driving one radian of turning is counted as
-DRIVE_START = 1.0  # m a drive of its own is counted as beyond its length: it accelerates and stops (a
-# 1.5 m move to the table's other side took 6.7-7.3 s, the 6.5 m drive back from the cabinet 6.4-6.8 s)
 
 
 def drive_estimate(world, a: np.ndarray, b: np.ndarray) -> float:
@@ -88,31 +83,20 @@ def drive_estimate(world, a: np.ndarray, b: np.ndarray) -> float:
     return cost + (AROUND_THE_TABLE if side_of(world, a) != side_of(world, b) else 0.0)
 
 
-def shared_bases(world, xy, then_xy, current: np.ndarray, later: Sequence = ()) -> list[np.ndarray]:
+def shared_bases(world, xy, then_xy, current: np.ndarray) -> list[np.ndarray]:
     """Standing poses for a pick at ``xy`` followed by a place at ``then_xy`` on the table, cheapest
     estimated driving first: a pose within :data:`REACH` of both costs the drive to it, any other
-    the drive to it plus the carry between the two points and :data:`DRIVE_START`; so a stack is
-    built without driving between its pick and its place when a nearby pose serves both.
-
-    ``later``: the points of the stack's objects still to be picked after this one (its next stack
-    ops). A pose out of reach of one of them also costs the drive from it to the nearest pose that
-    reaches it, plus :data:`DRIVE_START` (that drive starts and stops on its own, where the drive to
-    here is part of one already under way), so a stack whose objects one side of the table serves
-    is built from that side: the drive back from the cabinet stopped on the table's cabinet side for
-    a stack's first object, and a lid on the other side then took a 6.7 s drive round the table
-    (generated scene n15 H4 seed 10509, exact). The candidates are :func:`base_candidates` for
-    ``xy`` and the standing poses near the midpoint."""
+    the drive to it plus the carry between the two points; so a stack is built without driving
+    between its pick and its place when a nearby pose serves both. The candidates are
+    :func:`base_candidates` for ``xy`` and the standing poses near the midpoint."""
     xy, then_xy = np.asarray(xy, float), np.asarray(then_xy, float)
     carry = float(np.linalg.norm(then_xy - xy))
     middle = world.base_poses_near((xy + then_xy) / 2, "table")
     candidates = unique([*base_candidates(world, xy, "table", current, step_back=False), *middle])
-    serving = [[p for p in world.base_poses_near(o, "table") if shoulder_distance(p, o) <= REACH] for o in later]
 
     def cost(b: np.ndarray) -> float:
         both = shoulder_distance(b, xy) <= REACH and shoulder_distance(b, then_xy) <= REACH
-        ahead = sum(min((drive_estimate(world, b, p) + DRIVE_START for p in poses), default=0.0)
-                    for o, poses in zip(later, serving, strict=True) if shoulder_distance(b, o) > REACH)
-        return drive_estimate(world, current, b) + (0.0 if both else carry + DRIVE_START) + ahead
+        return drive_estimate(world, current, b) + (0.0 if both else carry)
 
     # stable: ties keep base_candidates' order; the stepped-back poses last, as for a pick alone
     return unique([*sorted(candidates, key=cost), *stepped_back(world.base_poses_near(xy, "table"), xy)])

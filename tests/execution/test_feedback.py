@@ -70,8 +70,8 @@ def test_an_object_that_slides_off_its_support_after_release_is_recovered_and_th
     real_stack = actions.ActionExecutor.stack
     pushed: list[str] = []
 
-    def stack_then_slide(self, action, reached=None, later=()):
-        checks = real_stack(self, action, reached, later)
+    def stack_then_slide(self, action, reached=None):
+        checks = real_stack(self, action, reached)
         if pushed:
             return checks
         oid = action.objects[0]
@@ -252,7 +252,7 @@ def test_a_drive_back_that_cannot_start_the_next_pick_drives_to_face_it_instead(
 
     tried: list[str] = []
 
-    def nothing_from_here(self, action, xy=None, later=()):
+    def nothing_from_here(self, action, xy=None):
         tried.append(action.objects[0])
         return None
 
@@ -267,18 +267,3 @@ def test_a_drive_back_that_cannot_start_the_next_pick_drives_to_face_it_instead(
         assert [s.kind for s in ret.steps].count("base") == 1  # the drive, a tuck before or during it
         assert all(s.label.startswith(("tuck before: return", "return to the table")) for s in ret.steps)
         assert any(s.label.startswith(f"pre-grasp {nxt.objects[0]}") for s in nxt.steps)
-
-
-def test_later_in_stack_names_the_objects_stacked_after_an_action_in_its_group():
-    """Only the queued stack ops of the same group count, in their order (not its grasp or others' ops)."""
-    from tamp.execution.feedback import later_in_stack
-    from tamp.task_plan import Action
-
-    def act(kind: str, group: int, *objects: str) -> Action:
-        return Action(kind=kind, group=group, objects=objects, target="", planned_s=0.0)
-
-    now = act("stack", 1, "cup_0")
-    queue = [act("stack", 1, "lid_0"), act("stack", 1, "mug_1"), act("grasp_stack", 1, "plate_0", "cup_0"),
-             act("stack", 2, "bowl_0")]
-    assert later_in_stack(now, queue) == ("lid_0", "mug_1")
-    assert later_in_stack(now, queue[2:]) == ()

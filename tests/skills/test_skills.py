@@ -225,32 +225,6 @@ def test_shared_bases_put_a_pose_that_reaches_pick_and_place_first(far_world):
     assert cost == sorted(cost)  # the nearest drive first
 
 
-
-def test_shared_bases_stand_where_the_later_objects_of_the_stack_are_reached_too():
-    """Pick and place near the middle of a generated scene's table, reached from either long side;
-    a later object of the same stack near one long side: the first pose is on that side (it reaches
-    all three), though the robot comes from the other side, where it stays without the later object."""
-    import numpy as np
-
-    from robots.kinematics import shoulder_distance
-    from scenes.layout_sim import generate_sim_scene
-    from tamp.skills.candidates import REACH, shared_bases, side_of
-
-    with World(generate_sim_scene(6, 3, 1)) as w:
-        t = w.layout.table
-        centre = np.asarray(t.center[:2], dtype=float)
-        a, b = centre + [-0.1, 0.05], centre + [0.1, -0.05]
-        for toward in (-1, 1):  # the later object near this long side, the robot on the other
-            later = centre + [0.0, toward * (t.size[1] / 2 - 0.08)]
-            current = w.base_poses_near(centre - [0.0, toward * t.size[1]], "table")[0]
-            assert side_of(w, current)[1] == -toward
-            alone = shared_bases(w, a, b, current)[0]
-            assert side_of(w, alone) == side_of(w, current)  # both reached from here: no drive round the table
-            first = shared_bases(w, a, b, current, [later])[0]
-            assert all(shoulder_distance(first, p) <= REACH for p in (a, b, later)), first
-            assert side_of(w, first)[1] == toward
-
-
 def test_a_pick_whose_next_command_is_never_feasible_says_why(far_world):
     """The reason names the last follow-on failure (an Infeasible is falsy: it was dropped)."""
     world = far_world
