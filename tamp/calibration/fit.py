@@ -43,6 +43,12 @@ class Run:
     def complete(self) -> bool:
         return self.report.success
 
+    @property
+    def scorable(self) -> bool:
+        """Complete and executed as planned (a re-planned run did not execute its plan): a run a
+        model's prediction is scored on."""
+        return self.complete and not self.report.replans
+
 
 def fit_paper(runs: Sequence[Run]) -> PaperConstants:
     """C1, 1/v1 and the time per drive (L1 / v2) minimising the squared error of stack durations.
@@ -129,10 +135,10 @@ def heldout_errors(runs: Sequence[Run], k: int = 5, seed: int = 0) -> tuple[dict
 
 
 def prediction_rows(model: CalibratedModel, runs: Sequence[Run]) -> list[dict[str, Any]]:
-    """One row per complete run of ``runs`` that executed its plan (no re-plan: a re-planned run did
-    not), with ``model``'s predictions: scores a model on runs it was not fitted to."""
+    """One row per scorable run of ``runs`` (:attr:`Run.scorable`) with ``model``'s predictions:
+    scores a model on runs it was not fitted to."""
     return [{"scene": r.scene.name, "method": r.method, "executed_s": r.executed_s, **predictions(model, r)}
-            for r in runs if r.complete and not r.report.replans]
+            for r in runs if r.scorable]
 
 
 def summarise_errors(rows: Sequence[dict[str, Any]]) -> dict[str, Any]:

@@ -62,7 +62,7 @@ def _run(args: argparse.Namespace) -> int:
         raise TampInputError(f"--kfold {args.kfold}: must be >= 2")
     runs = load_runs(args.results)
     tests = load_runs(args.test) if args.test else []
-    if args.test and not any(r.complete and not r.report.replans for r in tests):
+    if args.test and not any(r.scorable for r in tests):
         raise TampInputError(f"--test {' '.join(args.test)}: no complete run without a re-plan to score")
     complete = sum(r.complete for r in runs)
     if complete < 2:
