@@ -58,6 +58,17 @@ def attachment_offset(client: int, robot: int, link: int, body: int) -> np.ndarr
     return np.linalg.inv(pose_to_matrix(st[4], st[5])) @ pose_to_matrix(pos, orn)
 
 
+def body_aabb(client: int, body: int, links: Sequence[int] | None = None) -> np.ndarray:
+    """The box (2 x 3: low, high corner) round every link of ``body`` (``links``: its link indices,
+    -1 the base, when known): a compound of more than 16 parts spans two links (scenes.objects), and
+    its base link's box alone missed up to 8 mm of a small bowl's rim (a tray lowered beside it
+    pushed it 56 mm: generated scene n9 H4 seed 10537)."""
+    if links is None:
+        links = range(-1, pb.getNumJoints(body, physicsClientId=client))
+    boxes = np.array([pb.getAABB(body, link, physicsClientId=client) for link in links])
+    return np.array([boxes[:, 0].min(axis=0), boxes[:, 1].max(axis=0)])
+
+
 class CollisionChecker:
     """State validity for ``joints`` of ``robot`` inside PyBullet client ``client``.
 
@@ -217,14 +228,11 @@ class CollisionChecker:
         return hits
 
     def _aabb(self, body: int) -> np.ndarray:
-        """The box (2 x 3: low, high corner) round every link of ``body``: a compound of more than
-        16 parts spans two links (scenes.objects), and its base link's box alone missed up to 8 mm of
-        a small bowl's rim (a tray lowered beside it pushed it 56 mm: generated scene n9 H4 seed 10537)."""
+        """:func:`body_aabb` with the body's link indices looked up once."""
         links = self._links.get(body)
         if links is None:
             links = self._links[body] = range(-1, pb.getNumJoints(body, physicsClientId=self.client))
-        boxes = np.array([pb.getAABB(body, link, physicsClientId=self.client) for link in links])
-        return np.array([boxes[:, 0].min(axis=0), boxes[:, 1].max(axis=0)])
+        return body_aabb(self.client, body, links)
 
     def in_collision(self, q: np.ndarray) -> bool:
         t0 = time.perf_counter()

@@ -202,21 +202,16 @@ def test_held_objects_keep_their_clearance_to_other_objects(world, method):
         world.reset()
 
 
-
-
-
 def test_held_gaps_see_every_link_of_a_compound(world):
     """The clearance's box pre-filter covers every link of a body: a compound of more than 16 parts
     spans two links. A held object brought within the gap of each such compound from 16 sides is
     found by held_gaps every time (the base link's box alone missed 3 of 64 here)."""
     import pybullet as pb
 
+    from tamp.motion.collision import body_aabb
+
     cid, clearance = world.client, 0.008
     links = {b.body: range(-1, pb.getNumJoints(b.body, physicsClientId=cid)) for b in world.objects.values()}
-
-    def box(body: int) -> np.ndarray:
-        boxes = np.array([pb.getAABB(body, k, physicsClientId=cid) for k in links[body]])
-        return np.array([boxes[:, 0].min(axis=0), boxes[:, 1].max(axis=0)])
 
     def gap(a: int, b: int) -> float:
         return min(c[8] for c in pb.getClosestPoints(a, b, 1.0, physicsClientId=cid))
@@ -234,7 +229,7 @@ def test_held_gaps_see_every_link_of_a_compound(world):
     try:
         for oid in compounds:
             tb, start = world.objects[oid].body, world.object_pose(oid)
-            centre = box(hb).mean(axis=0) - box(tb).mean(axis=0)
+            centre = body_aabb(cid, hb).mean(axis=0) - body_aabb(cid, tb).mean(axis=0)
             for angle in np.linspace(0.0, 2 * np.pi, 16, endpoint=False):
                 side = np.array([np.cos(angle), np.sin(angle), 0.0])
                 pose = start.copy()
