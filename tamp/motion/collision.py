@@ -115,6 +115,8 @@ class CollisionChecker:
         self.gap_bodies = tuple(sorted(frozenset(gap_bodies) & self._obstacle_set))
         self.gap_start = dict(gap_start or {})
         self._links: dict[int, range] = {}  # body -> its link indices (the base is -1)
+        self._gap_poses: tuple | None = None  # the gap bodies' base poses when their boxes were taken
+        self._gap_boxes = np.zeros((0, 2, 3))
 
     def with_method(self, method: str) -> CollisionChecker:
         """The same checker answering with the other method (for the agreement benchmark)."""
@@ -209,7 +211,7 @@ class CollisionChecker:
         """Held bodies closer than ``held_clearance`` to a gap body (or, for a pair in ``gap_start``,
         closer than at the start); an AABB test leaves out the far pairs (closest points cost ~4 us)."""
         cid, c = self.client, self.held_clearance
-        boxes = np.array([self._aabb(b) for b in self.gap_bodies]).reshape(-1, 2, 3)
+        boxes = self._gap_body_boxes()
         hits: list[Hit] = []
         for att in self.attachments:
             lo, hi = self._aabb(att.body)
@@ -226,6 +228,22 @@ class CollisionChecker:
                         if first:
                             return hits
         return hits
+
+    def _gap_body_boxes(self) -> np.ndarray:
+        """The gap bodies' boxes (n x 2 x 3), taken again only when one of them moved: a gap body is
+        rigid (its links hang on fixed joints, scenes.objects), so its base pose fixes its box, and
+        asking for the poses costs a tenth of building the boxes on every check."""
+        cid = self.client
+        if self._gap_poses is None:
+            for b in self.gap_bodies:
+                if any(pb.getJointInfo(b, j, physicsClientId=cid)[2] != pb.JOINT_FIXED
+                       for j in range(pb.getNumJoints(b, physicsClientId=cid))):
+                    raise ValueError(f"gap body {b} has a moving joint: its box would not follow its base pose")
+        poses = tuple(pb.getBasePositionAndOrientation(b, physicsClientId=cid) for b in self.gap_bodies)
+        if poses != self._gap_poses:
+            self._gap_boxes = np.array([self._aabb(b) for b in self.gap_bodies]).reshape(-1, 2, 3)
+            self._gap_poses = poses
+        return self._gap_boxes
 
     def _aabb(self, body: int) -> np.ndarray:
         """:func:`body_aabb` with the body's link indices looked up once."""

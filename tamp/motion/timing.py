@@ -214,16 +214,31 @@ def _blended_samples(pts: np.ndarray, vias: np.ndarray, limits: JointLimits, dt:
 
 
 def first_invalid_sample(q: np.ndarray, is_valid: IsValid, resolution: float) -> int | None:
-    """Index of the first invalid sample, checking samples no more than ``resolution`` apart (L2)."""
+    """Index of the first invalid sample, checking samples no more than ``resolution`` apart (L2):
+    after a checked sample j, the next one checked is the last before the path first moves more
+    than ``resolution`` from q[j] (or the final sample)."""
     if not is_valid(q[0]):
         return 0
-    last = q[0]
-    for k in range(1, len(q)):
-        if k == len(q) - 1 or np.linalg.norm(q[k + 1] - last) > resolution:
-            if not is_valid(q[k]):
-                return k
-            last = q[k]
+    j, last = 0, len(q) - 1
+    while j < last:
+        j = _next_to_check(q, j, resolution)
+        if not is_valid(q[j]):
+            return j
     return None
+
+
+CHECK_WINDOW = 64  # samples compared with the last checked one at a time (a check is ~20 samples on)
+
+
+def _next_to_check(q: np.ndarray, j: int, resolution: float) -> int:
+    """The first k > j whose successor is more than ``resolution`` from q[j], else the last index."""
+    last = len(q) - 1
+    for lo in range(j + 1, last, CHECK_WINDOW):
+        hi = min(lo + CHECK_WINDOW, last)
+        far = np.flatnonzero(np.linalg.norm(q[lo + 1:hi + 1] - q[j], axis=1) > resolution)
+        if far.size:
+            return lo + int(far[0])
+    return last
 
 
 def time_blended(

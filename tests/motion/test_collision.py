@@ -6,7 +6,7 @@ import pytest
 
 from robots.config import arm_limits
 from robots.kinematics import quat_to_matrix
-from tamp.motion.collision import PAIRWISE, Attachment, attachment_offset
+from tamp.motion.collision import PAIRWISE, Attachment, CollisionChecker, attachment_offset
 from tamp.motion.planning import first_invalid_on_path, plan_joint_path, seed_planners
 from tamp.motion.timing import time_blended
 
@@ -70,6 +70,48 @@ def test_held_object_collides_but_may_touch_the_gripper(panda_box):
         assert lifted(q)  # allowing (held, box) contacts frees that state
     finally:
         pb.removeBody(held, physicsClientId=c)
+
+
+def test_held_clearance_follows_a_gap_body_that_moves_between_checks(panda_box):
+    """One checker asked again after a gap body moved answers for where it is now: the boxes of the
+    gap bodies are kept between checks only while their poses stay the same."""
+    c, robot, box = panda_box.client, panda_box.robot, panda_box.box
+    held = _stick(panda_box)
+    start = pb.getBasePositionAndOrientation(box, physicsClientId=c)
+    try:
+        panda_box.checker().set_state(panda_box.ready)
+        tcp = pb.getLinkState(robot, panda_box.tcp, computeForwardKinematics=True, physicsClientId=c)
+        axis = quat_to_matrix(tcp[5])[:, 2]
+        pb.resetBasePositionAndOrientation(held, (np.array(tcp[4]) + 0.09 * axis).tolist(), tcp[5],
+                                           physicsClientId=c)
+        att = Attachment(held, panda_box.tcp, attachment_offset(c, robot, panda_box.tcp, held),
+                         frozenset({panda_box.hand, *panda_box.fingers}))
+        above = panda_box.fk(panda_box.ready)
+        above[:3, 3] = (0.6, 0.0, 0.5 + 0.12)  # the stick reaches 7 cm into the box
+        q = panda_box.ik(above, panda_box.ready)
+        assert q is not None
+        near = [0.6, 0.0, 0.25 - 0.09]  # the box 9 cm lower: the stick's tip ~2 cm above its top
+        far = [0.6, 0.0, 0.0]  # 16 cm lower still: out of the gap
+        check = panda_box.checker(attachments=[att], held_clearance=0.05, gap_bodies=[box])
+        bare = panda_box.checker(attachments=[att])
+        for where in (far, near, far, near):
+            pb.resetBasePositionAndOrientation(box, where, start[1], physicsClientId=c)
+            gap = min(p[8] for p in pb.getClosestPoints(held, box, 1.0, physicsClientId=c))
+            assert bare(q) and gap > 0.0
+            assert check(q) == (gap > 0.05) == (where is far)
+            assert ((held, box) in check.held_gaps()) == (where is near)
+    finally:
+        pb.resetBasePositionAndOrientation(box, *start, physicsClientId=c)
+        pb.removeBody(held, physicsClientId=c)
+
+
+def test_a_gap_body_with_a_moving_joint_is_refused(panda_box):
+    check = panda_box.checker(attachments=[], held_clearance=0.05, gap_bodies=[panda_box.box])
+    assert check._gap_body_boxes().shape == (1, 2, 3)
+    c = panda_box.client
+    with pytest.raises(ValueError, match="moving joint"):
+        CollisionChecker(c, panda_box.box, [], [panda_box.robot], held_clearance=0.05,
+                         gap_bodies=[panda_box.robot])._gap_body_boxes()
 
 
 def test_plan_around_the_box_is_collision_free_when_rechecked_densely(panda_box):

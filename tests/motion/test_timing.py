@@ -193,3 +193,29 @@ def test_blended_many_waypoint_base_drives_keep_the_jerk_limit():
         traj = time_blended(pts, lim)
         assert "breaks a limit" not in traj.note, traj.note
         assert first_violation(traj.q, traj.dq, traj.ddq, lim, traj.dt) is None
+
+
+@settings(max_examples=80, deadline=None)
+@given(seed=st.integers(0, 10_000), n=st.integers(1, 300), step=st.floats(0.0005, 0.05),
+       resolution=st.floats(0.001, 0.1), bad=st.integers(-1, 299))
+def test_first_invalid_sample_checks_no_farther_apart_than_the_resolution(seed, n, step, resolution, bad):
+    """The samples checked start at the first and end at the last; between two checked samples the
+    path stays within ``resolution`` of the earlier one; the answer is the first checked invalid one."""
+    from tamp.motion.timing import first_invalid_sample
+
+    q = np.cumsum(np.random.default_rng(seed).normal(0.0, step, (n, 7)), axis=0)
+    checked: list[int] = []
+
+    def is_valid(x: np.ndarray) -> bool:
+        checked.append(int(np.flatnonzero((q == x).all(axis=1))[0]))
+        return checked[-1] < bad or bad < 0
+
+    found = first_invalid_sample(q, is_valid, resolution)
+    assert checked[0] == 0 and checked == sorted(set(checked))
+    for j, k in zip(checked[:-1], checked[1:], strict=True):
+        assert np.linalg.norm(q[j + 2:k + 1] - q[j], axis=1).max(initial=0.0) <= resolution
+        assert k == n - 1 or np.linalg.norm(q[k + 1] - q[j]) > resolution
+    if found is None:
+        assert checked[-1] == n - 1 and (bad < 0 or bad > n - 1)
+    else:
+        assert found == checked[-1] and found >= bad >= 0 and all(c < bad for c in checked[:-1])
