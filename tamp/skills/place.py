@@ -29,7 +29,7 @@ from tamp.skills.alongside import run_alongside
 from tamp.skills.candidates import LIFT, REACH, base_candidates, lifted, unique
 from tamp.skills.command import KINEMATIC, PHYSICS, Command, Detach, Infeasible, Open, Settle
 from tamp.skills.drive import tuck
-from tamp.skills.planner import MotionPlanner
+from tamp.skills.planner import SAMPLE_ATTEMPTS, MotionPlanner
 
 SETTLE_S = 0.4  # s of physics after each release
 MATCHED_BACKOFFS = (0.0, 0.05, 0.10, 0.15, 0.20, 0.30)  # m: the matched base, then stepped back from the furniture
@@ -44,6 +44,7 @@ CARRY_CLEARANCE = 0.015  # m a carried object keeps from the objects it passes (
 # n15 H4 seed 9509)
 LOWER_CLEARANCE = NEIGHBOUR_CLEARANCE - 0.002  # m on the way down with riders: the place pose keeps
 # NEIGHBOUR_CLEARANCE, and a Cartesian line may stray 2 mm from the straight one between its waypoints
+ARM_OUT_ATTEMPTS = 1  # sampling rounds for an arm-out carry that only has to beat a feasible tucked one
 NEIGHBOUR = "a neighbour within"  # the reason a place candidate too close to another object is counted under
 
 
@@ -89,6 +90,7 @@ def place(world, mp: MotionPlanner, target: np.ndarray, support: str, surface: s
             candidates += [(base, y) for y in ([keep] if free_yaw and not riders else []) + ordered]
         base_ok = mp.checker("base", held_clearance=CARRY_CLEARANCE)  # the goal of the carrying drive
         above_gap = CARRY_CLEARANCE if surface == "cabinet" else NEIGHBOUR_CLEARANCE  # riders: see _plan
+        carries: dict = {}  # standing pose -> its carry drive from here, for the other yaws placed from it
         for base, yaw in candidates:
             world.set_robot(base=base0, arm=arm0, gripper=width0)
             if not base_ok(base):
@@ -121,7 +123,7 @@ def place(world, mp: MotionPlanner, target: np.ndarray, support: str, surface: s
             with world.saved():
                 world.set_robot(base=base0, arm=arm0, gripper=width0)
                 steps = _plan(world, mp, oid, support, base, q_pre, tcp, open_width, mode, why,
-                              home=surface == "cabinet", above_gap=above_gap)
+                              home=surface == "cabinet", above_gap=above_gap, carries=carries)
             if steps is not None:
                 return Command("place", (oid, *riders), tuple(steps), base=np.asarray(base, float),
                                place_pose=obj, support=support, expected_xy=expected_xy)
@@ -130,15 +132,16 @@ def place(world, mp: MotionPlanner, target: np.ndarray, support: str, surface: s
 
 
 def _plan(world, mp: MotionPlanner, oid: str, support: str, base, q_pre, tcp, open_width: float, mode: str,
-          why: Counter, home: bool, above_gap: float) -> list | None:
+          why: Counter, home: bool, above_gap: float, carries: dict | None = None) -> list | None:
     """The place's steps from the current state, or None (the reason counted in ``why``). ``home``:
     end with the arm tucked (a place in the cabinet, before the drive back); a place on the table
     leaves the arm where it retreated to, and the next skill tucks only if it drives. With riders
     (physics) the transfer keeps ``above_gap`` from other objects and the lowering line
-    :data:`LOWER_CLEARANCE`."""
+    :data:`LOWER_CLEARANCE`. ``carries``: the carry drives already planned from this start, by
+    standing pose (:func:`_known_carry`)."""
     stage = "drive"
     try:
-        steps = _carry_drive(world, mp, oid, support, base, mode)
+        steps = _known_carry(world, mp, oid, support, base, mode, {} if carries is None else carries)
         # in physics the loaded arm strays from the planned path by millimetres (more at a tray's
         # corners): keep the pose above's clearance on the transfer (the drives' 15 mm in the cabinet,
         # 8 mm on the table) and the placing's on the way down
@@ -168,6 +171,26 @@ def _plan(world, mp: MotionPlanner, oid: str, support: str, base, q_pre, tcp, op
     return steps
 
 
+def _known_carry(world, mp: MotionPlanner, oid: str, support: str, base, mode: str, carries: dict) -> list:
+    """:func:`_carry_drive` to ``base``, planned once per standing pose of one place search: every
+    place yaw tried from a pose starts with the same carry from the same start (a tray's cabinet
+    place tried 4 yaws at each of 8 poses, 32 carry drives where 8 answer: generated scene n15 H5
+    seed 10650). A failure is remembered too. Leaves the robot where the carry ends."""
+    key = tuple(np.round(np.asarray(base, dtype=float), 9))
+    if key not in carries:
+        try:
+            carries[key] = (_carry_drive(world, mp, oid, support, base, mode), world.robot.base_pose(),
+                            world.robot.arm_q())
+        except PlanningFailure as exc:
+            carries[key] = exc
+    known = carries[key]
+    if isinstance(known, PlanningFailure):
+        raise known
+    steps, end_base, end_arm = known
+    world.set_robot(base=end_base, arm=end_arm)
+    return list(steps)
+
+
 def _carry_drive(world, mp: MotionPlanner, oid: str, support: str, base, mode: str) -> list:
     """The carry to ``base``; raises PlanningFailure. With the arm as it is along the straight line
     or a route round the table when one is free; else the faster of a sampled path with the arm as
@@ -175,17 +198,21 @@ def _carry_drive(world, mp: MotionPlanner, oid: str, support: str, base, mode: s
     counting the tuck twice (the transfer back out costs about as much); else tucked and sampled.
     A lifted arm sweeps over the table's objects, and the sampled way round them can wind: a carry
     to the cabinet took 10.4 s arm out where tucked it took 6.6 s plus 2.2 s of tuck and transfer
-    (generated scene n15 H5 seed 9818). Friction-held riders (physics) keep the arm as it is: a
-    blended tuck slides them (12 mm seen)."""
+    (generated scene n15 H5 seed 9818). When the tucked carry is feasible, the sampled arm-out one
+    only has to beat it and gets one round of the sampling budget (:data:`ARM_OUT_ATTEMPTS`): a
+    search that finds nothing cost 25-32 s of wall time with all three (a mug carried across the
+    table, generated scenes n15 H5 seeds 10648 and 10650). Friction-held riders (physics) keep the
+    arm as it is: a blended tuck slides them (12 mm seen)."""
     base0, arm0 = world.robot.base_pose(), world.robot.arm_q()
     label = f"carry {oid} {_to(support)}"
 
-    def attempt(tucked: bool, sample: bool):
+    def attempt(tucked: bool, sample: bool, rounds: int = SAMPLE_ATTEMPTS):
         """(steps, cost, end base, end arm), or the PlanningFailure; the robot is put back at the start."""
         try:
             steps = list(tuck(world, mp, f"tuck {oid} before carrying it", mode, CARRY)) if tucked else []
             m = mp.drive(base, mp.checker("base", held_clearance=CARRY_CLEARANCE),
-                         f"{label} (arm tucked)" if tucked else label, mode, CARRY, sample=sample)
+                         f"{label} (arm tucked)" if tucked else label, mode, CARRY, sample=sample,
+                         sample_attempts=rounds)
             steps += [m] if m is not None else []
             cost = sum(st.motion.trajectory.duration * (2 if st.group == "arm" else 1) for st in steps)
             return steps, cost, world.robot.base_pose(), world.robot.arm_q()
@@ -196,7 +223,9 @@ def _carry_drive(world, mp: MotionPlanner, oid: str, support: str, base, mode: s
 
     out = attempt(False, mode == PHYSICS)  # with riders the arm stays as it is, sampled if need be
     if isinstance(out, PlanningFailure) and mode != PHYSICS:
-        options = [o for o in (attempt(False, True), attempt(True, False)) if not isinstance(o, PlanningFailure)]
+        tucked = attempt(True, False)
+        arm_out = attempt(False, True, SAMPLE_ATTEMPTS if isinstance(tucked, PlanningFailure) else ARM_OUT_ATTEMPTS)
+        options = [o for o in (arm_out, tucked) if not isinstance(o, PlanningFailure)]
         out = min(options, key=lambda o: o[1]) if options else attempt(True, True)
     if isinstance(out, PlanningFailure):
         raise out

@@ -21,6 +21,7 @@ from tamp.skills.command import KINEMATIC, PHYSICS, Motion
 from tamp.skills.routes import table_routes
 
 BASE_MARGIN = 1.0  # m of free floor around the table and cabinet for base planning
+SAMPLE_ATTEMPTS = 3  # rounds of the sampling planner for a drive, the budget doubling each (1 + 2 + 4 s of checks)
 
 
 class RiderSlip(PlanningFailure):
@@ -128,9 +129,10 @@ class MotionPlanner:
         return replace(m, trajectory=traj, limits=None if used is self.limits else used)
 
     def drive(self, goal: np.ndarray, is_valid, label: str, mode: str = KINEMATIC,
-              phase: str = "main", sample: bool = True) -> Motion | None:
+              phase: str = "main", sample: bool = True, sample_attempts: int = SAMPLE_ATTEMPTS) -> Motion | None:
         """SE(2) base motion to ``goal`` with the arm as it is (None if already there): the straight
-        line, else round the table on a ring (tamp.skills.routes), else (``sample``) the sampling planner.
+        line, else round the table on a ring (tamp.skills.routes), else (``sample``) the sampling
+        planner, ``sample_attempts`` rounds of doubling budget (tamp.motion.planning._ompl_solve).
 
         Blended timing (stop timing where the blend fails its checks or ruckig refuses it). Physics drives carry
         friction-held riders: their blend is slowed until the held object's acceleration, turns
@@ -148,6 +150,6 @@ class MotionPlanner:
         carry = carry_limit_of(self.world) if mode == PHYSICS and self.friction_limited else None
         m = plan_timed_base_motion(start, goal, is_valid, self.base_limits, self.base_bounds, self.planner,
                                    self.time_limit, blended=True, carry=carry, routes=self.routes,
-                                   attempts=3 if sample else 0)
+                                   attempts=sample_attempts if sample else 0)
         self.world.set_robot(base=m.trajectory.q[-1])
         return Motion("base", "base", m, label, mode, phase)

@@ -116,6 +116,8 @@ def test_a_carry_blocked_with_the_arm_out_takes_the_faster_of_a_sampled_way_roun
     back out); with one of them blocked too, the other."""
     from tamp.grasps import place_on_surface
     from tamp.motion.planning import NoPathError
+    from tamp.skills.place import ARM_OUT_ATTEMPTS
+    from tamp.skills.planner import SAMPLE_ATTEMPTS
     from tamp.skills.planner import MotionPlanner as Planner
 
     world = far_world
@@ -126,9 +128,12 @@ def test_a_carry_blocked_with_the_arm_out_takes_the_faster_of_a_sampled_way_roun
     t = world.layout.table
     target = place_on_surface(t.center[0] + 1.1, t.center[1] - t.size[1] / 2 + 0.2, t.height)
 
+    rounds = []  # (arm out?, sampled?, sampling rounds) of each carry drive planned
+
     def carry_with(blocked):
         """The place's first motions and the carry drives planned, each (arm out?, sampled?, seconds)."""
         planned = []
+        rounds.clear()
 
         def drive(self, goal, is_valid, label, *args, sample=True, **kwargs):
             out = np.abs(self.world.robot.arm_q() - home).max() > 1e-6
@@ -137,6 +142,7 @@ def test_a_carry_blocked_with_the_arm_out_takes_the_faster_of_a_sampled_way_roun
             m = real(self, goal, is_valid, label, *args, sample=sample, **kwargs)
             if label.startswith("carry"):
                 planned.append((out, sample, m.motion.trajectory.duration))
+                rounds.append((out, sample, kwargs.get("sample_attempts")))
             return m
 
         monkeypatch.setattr(Planner, "drive", drive)
@@ -148,6 +154,7 @@ def test_a_carry_blocked_with_the_arm_out_takes_the_faster_of_a_sampled_way_roun
     assert [st.label for st in steps[:2]] == ["tuck cup_0 before carrying it", "carry cup_0 to table (arm tucked)"]
     steps, planned = carry_with(blocked={(False, False)})  # no straight drive tucked either
     assert steps[0].label == "carry cup_0 to table" and steps[0].group == "base"
+    assert (True, True, SAMPLE_ATTEMPTS) in rounds  # the sampled way round is the only way: the whole budget
     tucks = []
     real_arm_to = Planner.arm_to
 
@@ -159,10 +166,46 @@ def test_a_carry_blocked_with_the_arm_out_takes_the_faster_of_a_sampled_way_roun
 
     monkeypatch.setattr(Planner, "arm_to", arm_to)
     steps, planned = carry_with(blocked=set())  # both planned: the cheaper taken
+    assert (True, True, ARM_OUT_ATTEMPTS) in rounds  # it only has to beat the tucked drive: one round
     arm_out = [d for out, sample, d in planned if out][0]
     tucked = 2 * tucks[0] + [d for out, sample, d in planned if not out][0]
     chosen_tucked = steps[0].group == "arm"
     assert chosen_tucked == (tucked < arm_out)
+
+
+def test_the_yaws_tried_from_one_standing_pose_share_its_carry_drive(far_world, hold, monkeypatch):
+    """A place whose first yaw fails after the carry (its transfer refused here) tries the next yaw
+    from the same standing pose with the carry drive already planned: one drive per pose."""
+    from tamp.grasps import place_on_surface
+    from tamp.motion.planning import NoPathError
+    from tamp.skills.planner import MotionPlanner as Planner
+
+    world = far_world
+    mp = MotionPlanner(world)
+    cmd = hold("cup_0", mp)
+    t = world.layout.table
+    target = place_on_surface(t.center[0] + 1.1, t.center[1] - t.size[1] / 2 + 0.2, t.height)
+    real_drive, real_arm_to = Planner.drive, Planner.arm_to
+    carries, transfers = [], []
+
+    def drive(self, goal, is_valid, label, *args, **kwargs):
+        if label.startswith("carry"):
+            carries.append(tuple(np.round(goal, 6)))
+        return real_drive(self, goal, is_valid, label, *args, **kwargs)
+
+    def arm_to(self, goal, is_valid, kind, label, *args, **kwargs):
+        if label.startswith("above the place"):
+            transfers.append(tuple(np.round(self.world.robot.base_pose(), 6)))
+            if len(transfers) == 1:
+                raise NoPathError("refused (test)", 1, 0)
+        return real_arm_to(self, goal, is_valid, kind, label, *args, **kwargs)
+
+    monkeypatch.setattr(Planner, "drive", drive)
+    monkeypatch.setattr(Planner, "arm_to", arm_to)
+    got = place(world, mp, target, "table", "table", open_width=cmd.grasp.width, yaws=[0.0, np.pi / 2])
+    assert isinstance(got, Command), got
+    assert len(transfers) == 2 and transfers[0] == transfers[1]  # the second yaw from the same pose
+    assert len(carries) == len(set(carries)) >= 1  # its carry drive was not planned again
 
 
 def test_a_place_that_would_graze_a_neighbour_is_refused(far_world, hold):
