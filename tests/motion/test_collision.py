@@ -43,18 +43,22 @@ def _stick(panda_box):
     return pb.createMultiBody(0.1, shape, physicsClientId=c)
 
 
-def test_held_object_collides_but_may_touch_the_gripper(panda_box):
+def _hold(panda_box, held: int) -> Attachment:
+    """The stick held at its top end between the fingers, pointing out of the hand, at the ready pose."""
     c, robot = panda_box.client, panda_box.robot
+    panda_box.checker().set_state(panda_box.ready)
+    tcp = pb.getLinkState(robot, panda_box.tcp, computeForwardKinematics=True, physicsClientId=c)
+    axis = quat_to_matrix(tcp[5])[:, 2]
+    pb.resetBasePositionAndOrientation(held, (np.array(tcp[4]) + 0.09 * axis).tolist(), tcp[5], physicsClientId=c)
+    return Attachment(held, panda_box.tcp, attachment_offset(c, robot, panda_box.tcp, held),
+                      frozenset({panda_box.hand, *panda_box.fingers}))
+
+
+def test_held_object_collides_but_may_touch_the_gripper(panda_box):
+    c = panda_box.client
     held = _stick(panda_box)
     try:
-        panda_box.checker().set_state(panda_box.ready)
-        tcp = pb.getLinkState(robot, panda_box.tcp, computeForwardKinematics=True, physicsClientId=c)
-        axis = quat_to_matrix(tcp[5])[:, 2]
-        # a 20 cm stick held at its top end, between the fingers, pointing out of the hand
-        pb.resetBasePositionAndOrientation(held, (np.array(tcp[4]) + 0.09 * axis).tolist(), tcp[5],
-                                           physicsClientId=c)
-        att = Attachment(held, panda_box.tcp, attachment_offset(c, robot, panda_box.tcp, held),
-                         frozenset({panda_box.hand, *panda_box.fingers}))
+        att = _hold(panda_box, held)
         carrying, lone = panda_box.checker(attachments=[att]), panda_box.checker()
         slow = carrying.with_method(PAIRWISE)
         assert carrying(panda_box.ready) and slow(panda_box.ready)  # touching its own gripper is fine
@@ -75,17 +79,11 @@ def test_held_object_collides_but_may_touch_the_gripper(panda_box):
 def test_held_clearance_follows_a_gap_body_that_moves_between_checks(panda_box):
     """One checker asked again after a gap body moved answers for where it is now: the boxes of the
     gap bodies are kept between checks only while their poses stay the same."""
-    c, robot, box = panda_box.client, panda_box.robot, panda_box.box
+    c, box = panda_box.client, panda_box.box
     held = _stick(panda_box)
     start = pb.getBasePositionAndOrientation(box, physicsClientId=c)
     try:
-        panda_box.checker().set_state(panda_box.ready)
-        tcp = pb.getLinkState(robot, panda_box.tcp, computeForwardKinematics=True, physicsClientId=c)
-        axis = quat_to_matrix(tcp[5])[:, 2]
-        pb.resetBasePositionAndOrientation(held, (np.array(tcp[4]) + 0.09 * axis).tolist(), tcp[5],
-                                           physicsClientId=c)
-        att = Attachment(held, panda_box.tcp, attachment_offset(c, robot, panda_box.tcp, held),
-                         frozenset({panda_box.hand, *panda_box.fingers}))
+        att = _hold(panda_box, held)
         above = panda_box.fk(panda_box.ready)
         above[:3, 3] = (0.6, 0.0, 0.5 + 0.12)  # the stick reaches 7 cm into the box
         q = panda_box.ik(above, panda_box.ready)
