@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import sys
 from collections import defaultdict
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 
 
@@ -22,10 +23,10 @@ class CeilingRow:
     """One (n, H, method) cell, over the scenes where both it and ``standard`` succeeded."""
 
     n: int
-    H: int
+    H: int | None
     method: str
     runs: int
-    stacks: float  # mean number of groups (trips to the cabinet)
+    trips: float  # mean number of groups, each one carry to the cabinet
     executed_s: float
     stack_ops_s: float
     standard_s: float
@@ -33,19 +34,19 @@ class CeilingRow:
     ceiling: float  # the reduction with every stack action at 0 s
 
 
-def ceiling_rows(results, methods) -> list[CeilingRow]:
-    """The cells' rows, sorted by n, H and the order of ``methods``."""
-    from tamp.batch.summary import scene_height
+def ceiling_rows(results: Sequence, methods: Sequence[str]) -> list[CeilingRow]:
+    """The cells' rows (``results``: TaskResult records), sorted by n, H and the order of ``methods``."""
+    from tamp.batch.summary import paired_reduction, scene_height
+    from tamp.execution.report import ExecutionReport
 
-    done: dict[tuple[int, int], dict[str, dict[str, tuple[float, float, int]]]] = defaultdict(lambda: defaultdict(dict))
+    done: dict[tuple[int, int | None], dict[str, dict[str, tuple[float, float, int]]]] = defaultdict(lambda: defaultdict(dict))
     for r in results:
-        if r.status != "ok" or not r.report or not r.report.get("success"):
+        if r.status != "ok":  # "ok" is a report whose run succeeded (tamp.batch.worker)
             continue
-        acts = r.report["actions"]
-        total = sum(a["executed_s"] for a in acts)
-        stack = sum(a["executed_s"] for a in acts if a["kind"] == "stack")
+        report = ExecutionReport.from_dict(r.report)
+        stack = sum(a.executed_s for a in report.actions if a.kind == "stack")
         cell = (len(r.scene["objects"]), scene_height(r))
-        done[cell][r.method][r.key] = (total, stack, len(r.report["groups"]))
+        done[cell][r.method][r.key] = (report.executed_total_s, stack, len(report.groups))
     rows = []
     for (n, H), by in sorted(done.items(), key=lambda kv: (kv[0][0], kv[0][1] or 0)):
         std = by.get("standard", {})
@@ -53,24 +54,26 @@ def ceiling_rows(results, methods) -> list[CeilingRow]:
             runs = {k: v for k, v in by.get(method, {}).items() if k in std}
             if not runs:
                 continue
-            base = sum(std[k][0] for k in runs)
-            total = sum(v[0] for v in runs.values())
-            stack = sum(v[1] for v in runs.values())
             c = len(runs)
-            rows.append(CeilingRow(n, H, method, c, sum(v[2] for v in runs.values()) / c, total / c, stack / c,
-                                   base / c, 1 - total / base, 1 - (total - stack) / base))
+            with_stacks = [(v[0], std[k][0]) for k, v in runs.items()]
+            without = [(v[0] - v[1], std[k][0]) for k, v in runs.items()]
+            rows.append(CeilingRow(n, H, method, c, sum(v[2] for v in runs.values()) / c,
+                                   sum(v[0] for v in runs.values()) / c, sum(v[1] for v in runs.values()) / c,
+                                   sum(b for _, b in with_stacks) / c, paired_reduction(with_stacks),
+                                   paired_reduction(without)))
     return rows
 
 
-def markdown(rows) -> str:
-    out = ["| n | H | method | runs | stacks | executed [s] | of which stack ops [s] | Standard [s] "
+def markdown(rows: Sequence[CeilingRow]) -> str:
+    """The rows as a Markdown table."""
+    out = ["| n | H | method | runs | trips | executed [s] | of which stack ops [s] | Standard [s] "
            "| reduction | with every stack op free |", "|---|---|---|---|---|---|---|---|---|---|"]
-    out += [f"| {r.n} | {r.H} | {r.method} | {r.runs} | {r.stacks:.1f} | {r.executed_s:.1f} | {r.stack_ops_s:.1f} "
+    out += [f"| {r.n} | {r.H} | {r.method} | {r.runs} | {r.trips:.1f} | {r.executed_s:.1f} | {r.stack_ops_s:.1f} "
             f"| {r.standard_s:.1f} | {100 * r.reduction:.1f} % | {100 * r.ceiling:.1f} % |" for r in rows]
     return "\n".join(out)
 
 
-def main(argv=None) -> int:
+def main(argv: Sequence[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("results", nargs="+", help="batch folders (tamp batch run --out) or result files")
     ap.add_argument("--methods", nargs="+", default=["exact", "hrl", "heuristic"])

@@ -84,14 +84,21 @@ def summarise(results: Sequence[TaskResult], model=None) -> list[SummaryRow]:
             if model is not None:
                 calib.append(sum(model.predict_actions(scene, report.groups, report.actions)))
         pairs = [(executed[(r.key, method)], executed[(r.key, "standard")]) for r in ok if (r.key, "standard") in executed]
-        reduction = (100.0 * (1 - sum(a for a, _ in pairs) / sum(b for _, b in pairs))
-                     if pairs and method != "standard" else None)
+        share = paired_reduction(pairs) if method != "standard" else None
+        reduction = 100.0 * share if share is not None else None
         real = PAPER_TABLE_IV.get((n, h or 0), {})
         paper_real = real.get("standard") if method == "standard" else real.get("ours") if method == "hrl" else None
         rows.append(SummaryRow(n, h, method, len(group), len(ok), len(group) - len(ok), _mean(exe), reduction,
                                _mean(paper), _mean(calib), _ratio(exe, paper), _ratio(exe, calib),
                                float(np.mean([r.wall_s for r in group])), paper_real))
     return rows
+
+
+def paired_reduction(pairs: Sequence[tuple[float, float]]) -> float | None:
+    """1 - sum(method's time) / sum(Standard's) over (method, standard) pairs of the same scenes (a
+    fraction); None without pairs."""
+    base = sum(b for _, b in pairs)
+    return 1.0 - sum(a for a, _ in pairs) / base if pairs and base > 0 else None
 
 
 def _ratio(num: Sequence[float], den: Sequence[float]) -> float | None:

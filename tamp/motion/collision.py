@@ -117,6 +117,11 @@ class CollisionChecker:
         self._links: dict[int, range] = {}  # body -> its link indices (the base is -1)
         self._gap_poses: tuple | None = None  # the gap bodies' base poses when their boxes were taken
         self._gap_boxes = np.zeros((0, 2, 3))
+        if self.held_clearance > 0.0:
+            for b in self.gap_bodies:
+                if any(pb.getJointInfo(b, j, physicsClientId=client)[2] != pb.JOINT_FIXED
+                       for j in range(pb.getNumJoints(b, physicsClientId=client))):
+                    raise ValueError(f"gap body {b} has a moving joint: its box would not follow its base pose")
 
     def with_method(self, method: str) -> CollisionChecker:
         """The same checker answering with the other method (for the agreement benchmark)."""
@@ -234,11 +239,6 @@ class CollisionChecker:
         rigid (its links hang on fixed joints, scenes.objects), so its base pose fixes its box, and
         asking for the poses costs a tenth of building the boxes on every check."""
         cid = self.client
-        if self._gap_poses is None:
-            for b in self.gap_bodies:
-                if any(pb.getJointInfo(b, j, physicsClientId=cid)[2] != pb.JOINT_FIXED
-                       for j in range(pb.getNumJoints(b, physicsClientId=cid))):
-                    raise ValueError(f"gap body {b} has a moving joint: its box would not follow its base pose")
         poses = tuple(pb.getBasePositionAndOrientation(b, physicsClientId=cid) for b in self.gap_bodies)
         if poses != self._gap_poses:
             self._gap_boxes = np.array([self._aabb(b) for b in self.gap_bodies]).reshape(-1, 2, 3)

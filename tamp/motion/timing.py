@@ -216,7 +216,9 @@ def _blended_samples(pts: np.ndarray, vias: np.ndarray, limits: JointLimits, dt:
 def first_invalid_sample(q: np.ndarray, is_valid: IsValid, resolution: float) -> int | None:
     """Index of the first invalid sample, checking samples no more than ``resolution`` apart (L2):
     after a checked sample j, the next one checked is the last before the path first moves more
-    than ``resolution`` from q[j] (or the final sample)."""
+    than ``resolution`` from q[j] (or the final sample). (Distances are row norms of a window, which
+    may differ from a lone vector's norm in the last bit: an exact tie with ``resolution`` can fall
+    either way.)"""
     if not is_valid(q[0]):
         return 0
     j, last = 0, len(q) - 1

@@ -185,7 +185,7 @@ def _known_carry(world, mp: MotionPlanner, oid: str, support: str, base, mode: s
             carries[key] = exc
     known = carries[key]
     if isinstance(known, PlanningFailure):
-        raise known
+        raise known.with_traceback(None)  # the same exception again: its traceback would grow per raise
     steps, end_base, end_arm = known
     world.set_robot(base=end_base, arm=end_arm)
     return list(steps)

@@ -92,6 +92,8 @@ def test_held_clearance_follows_a_gap_body_that_moves_between_checks(panda_box):
         far = [0.6, 0.0, 0.0]  # 16 cm lower still: out of the gap
         check = panda_box.checker(attachments=[att], held_clearance=0.05, gap_bodies=[box])
         bare = panda_box.checker(attachments=[att])
+        boxes = check._gap_body_boxes()
+        assert check._gap_body_boxes() is boxes  # nothing moved: the boxes are kept
         for where in (far, near, far, near):
             pb.resetBasePositionAndOrientation(box, where, start[1], physicsClientId=c)
             gap = min(p[8] for p in pb.getClosestPoints(held, box, 1.0, physicsClientId=c))
@@ -108,8 +110,7 @@ def test_a_gap_body_with_a_moving_joint_is_refused(panda_box):
     assert check._gap_body_boxes().shape == (1, 2, 3)
     c = panda_box.client
     with pytest.raises(ValueError, match="moving joint"):
-        CollisionChecker(c, panda_box.box, [], [panda_box.robot], held_clearance=0.05,
-                         gap_bodies=[panda_box.robot])._gap_body_boxes()
+        CollisionChecker(c, panda_box.box, [], [panda_box.robot], held_clearance=0.05, gap_bodies=[panda_box.robot])
 
 
 def test_plan_around_the_box_is_collision_free_when_rechecked_densely(panda_box):

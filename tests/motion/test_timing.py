@@ -219,3 +219,32 @@ def test_first_invalid_sample_checks_no_farther_apart_than_the_resolution(seed, 
         assert checked[-1] == n - 1 and (bad < 0 or bad > n - 1)
     else:
         assert found == checked[-1] and found >= bad >= 0 and all(c < bad for c in checked[:-1])
+
+
+def _checked_by_the_plain_loop(q: np.ndarray, resolution: float) -> list[int]:
+    """The samples the one-at-a-time loop (before the windowed search) checks, all valid."""
+    out, last = [0], q[0]
+    for k in range(1, len(q)):
+        if k == len(q) - 1 or np.linalg.norm(q[k + 1] - last) > resolution:
+            out.append(k)
+            last = q[k]
+    return out
+
+
+@pytest.mark.parametrize("n", [2, 63, 64, 65, 66, 129, 130, 131])
+@pytest.mark.parametrize("resolution", [0.5, 62.0, 63.0, 64.0, 65.0, 128.0])
+def test_first_invalid_sample_checks_what_the_plain_loop_checks_at_the_window_edges(n, resolution):
+    """Unit steps along one joint (exact in floating point): the checks land at the window's edges
+    (64 samples) and on exact ties with the resolution, where an off-by-one would show."""
+    from tamp.motion.timing import first_invalid_sample
+
+    q = np.zeros((n, 7))
+    q[:, 0] = np.arange(n)
+    checked: list[int] = []
+
+    def is_valid(x: np.ndarray) -> bool:
+        checked.append(int(x[0]))
+        return True
+
+    assert first_invalid_sample(q, is_valid, resolution) is None
+    assert checked == _checked_by_the_plain_loop(q, resolution)

@@ -36,18 +36,18 @@ def _batch(folder, fail=()):
 
 def test_ceiling_adds_back_the_stack_actions_and_skips_failed_runs(tmp_path, load_script):
     script = load_script("reduction_ceiling")
-    totals = _batch(tmp_path / "b", fail={(3, "heuristic")})
+    totals = _batch(tmp_path / "b", fail={(3, "heuristic"), (2, "standard")})
     out = tmp_path / "rows.json"
     assert script.main([str(tmp_path / "b"), "--methods", "heuristic", "--json", str(out)]) == 0
     (row,) = json.loads(out.read_text())
-    seeds = (1, 2)  # seed 3's heuristic run failed: its scene is left out of both sums
+    seeds = (1,)  # seed 3's heuristic run failed and seed 2's standard one: both scenes are left out
     std = sum(totals[s, "standard"][0] for s in seeds)
     run = sum(totals[s, "heuristic"][0] for s in seeds)
     stack = sum(totals[s, "heuristic"][1] for s in seeds)
-    assert stack > 0 and row["runs"] == 2 and (row["n"], row["H"]) == (8, 4)
+    assert stack > 0 and row["runs"] == 1 and (row["n"], row["H"]) == (8, 4)
     assert row["reduction"] == pytest.approx(1 - run / std)
-    assert row["ceiling"] == pytest.approx(1 - (run - stack) / std) and row["ceiling"] > row["reduction"]
-    assert row["stacks"] == pytest.approx(sum(totals[s, "heuristic"][2] for s in seeds) / 2)
+    assert row["ceiling"] == pytest.approx(1 - (run - stack) / std)
+    assert row["trips"] == totals[1, "heuristic"][2] and row["standard_s"] == pytest.approx(std)
 
 
 def test_no_standard_runs_is_one_error_line(tmp_path, capsys, load_script):

@@ -185,13 +185,16 @@ def test_the_yaws_tried_from_one_standing_pose_share_its_carry_drive(far_world, 
     cmd = hold("cup_0", mp)
     t = world.layout.table
     target = place_on_surface(t.center[0] + 1.1, t.center[1] - t.size[1] / 2 + 0.2, t.height)
-    real_drive, real_arm_to = Planner.drive, Planner.arm_to
+    import importlib
+
+    place_module = importlib.import_module("tamp.skills.place")  # the package exports the function ``place``
+
+    real_carry, real_arm_to = place_module._carry_drive, Planner.arm_to
     carries, transfers = [], []
 
-    def drive(self, goal, is_valid, label, *args, **kwargs):
-        if label.startswith("carry"):
-            carries.append(tuple(np.round(goal, 6)))
-        return real_drive(self, goal, is_valid, label, *args, **kwargs)
+    def carry_drive(world, mp, oid, support, base, mode):
+        carries.append(tuple(np.round(base, 6)))
+        return real_carry(world, mp, oid, support, base, mode)
 
     def arm_to(self, goal, is_valid, kind, label, *args, **kwargs):
         if label.startswith("above the place"):
@@ -200,12 +203,12 @@ def test_the_yaws_tried_from_one_standing_pose_share_its_carry_drive(far_world, 
                 raise NoPathError("refused (test)", 1, 0)
         return real_arm_to(self, goal, is_valid, kind, label, *args, **kwargs)
 
-    monkeypatch.setattr(Planner, "drive", drive)
+    monkeypatch.setattr(place_module, "_carry_drive", carry_drive)
     monkeypatch.setattr(Planner, "arm_to", arm_to)
     got = place(world, mp, target, "table", "table", open_width=cmd.grasp.width, yaws=[0.0, np.pi / 2])
     assert isinstance(got, Command), got
     assert len(transfers) == 2 and transfers[0] == transfers[1]  # the second yaw from the same pose
-    assert len(carries) == len(set(carries)) >= 1  # its carry drive was not planned again
+    assert carries == [transfers[0]]  # its carry drive was planned once, for both yaws
 
 
 def test_a_place_that_would_graze_a_neighbour_is_refused(far_world, hold):
