@@ -174,8 +174,8 @@ def _plan(world, mp: MotionPlanner, oid: str, support: str, base, q_pre, tcp, op
 def _known_carry(world, mp: MotionPlanner, oid: str, support: str, base, mode: str, carries: dict) -> list:
     """:func:`_carry_drive` to ``base``, planned once per standing pose of one place search: every
     place yaw tried from a pose starts with the same carry from the same start (a tray's cabinet
-    place tried 4 yaws at each of 8 poses, 32 carry drives where 8 answer: generated scene n15 H5
-    seed 10650). A failure is remembered too. Leaves the robot where the carry ends."""
+    place searches planned 30 carry drives to 7 standing poses, one per yaw tried: generated scene
+    n15 H5 seed 10650). A failure is remembered too. Leaves the robot where the carry ends."""
     key = tuple(np.round(np.asarray(base, dtype=float), 9))
     if key not in carries:
         try:
