@@ -132,7 +132,7 @@ def place(world, mp: MotionPlanner, target: np.ndarray, support: str, surface: s
 
 
 def _plan(world, mp: MotionPlanner, oid: str, support: str, base, q_pre, tcp, open_width: float, mode: str,
-          why: Counter, home: bool, above_gap: float, carries: dict | None = None) -> list | None:
+          why: Counter, home: bool, above_gap: float, carries: dict) -> list | None:
     """The place's steps from the current state, or None (the reason counted in ``why``). ``home``:
     end with the arm tucked (a place in the cabinet, before the drive back); a place on the table
     leaves the arm where it retreated to, and the next skill tucks only if it drives. With riders
@@ -141,7 +141,7 @@ def _plan(world, mp: MotionPlanner, oid: str, support: str, base, q_pre, tcp, op
     standing pose (:func:`_known_carry`)."""
     stage = "drive"
     try:
-        steps = _known_carry(world, mp, oid, support, base, mode, {} if carries is None else carries)
+        steps = _known_carry(world, mp, oid, support, base, mode, carries)
         # in physics the loaded arm strays from the planned path by millimetres (more at a tray's
         # corners): keep the pose above's clearance on the transfer (the drives' 15 mm in the cabinet,
         # 8 mm on the table) and the placing's on the way down
