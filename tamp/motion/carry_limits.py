@@ -196,6 +196,12 @@ MAX_CARRY_TILT = 0.5  # share of the limit the held object's tilt alone may use 
 PosesAt = Callable[[np.ndarray], list[np.ndarray]]  # arm joints -> 4x4 world poses of the stack's objects
 
 
+def allowed_tilt_sine(carry: CarryLimit) -> float:
+    """The sine of the largest tilt of a stack's objects that :func:`arm_carry_timing` accepts:
+    the downhill pull ``g sin(tilt)`` may use :data:`MAX_CARRY_TILT` of the friction limit."""
+    return min(0.99, MAX_CARRY_TILT * carry.max_acceleration / G)
+
+
 class RiderSlipError(RuntimeError):
     """No timing of an arm path keeps friction-held riders on the object below them."""
 
@@ -293,7 +299,7 @@ def arm_carry_timing(path: np.ndarray, limits: JointLimits, carry: CarryLimit, p
         used = limits if scale == 1.0 else limits.scaled(scale)
         traj = time_stop_at_waypoints(path, used, dt)
         peak, static = held_object_demand(traj, poses_at)
-        if static > MAX_CARRY_TILT * carry.max_acceleration:
+        if static > allowed_tilt_sine(carry) * G:
             raise RiderSlipError(f"the held object tilts {np.degrees(np.arcsin(min(1.0, static / G))):.1f} deg "
                                  f"on the way: its riders would slide")
         torque = None if torques_at is None else torque_demand(traj, torques_at, torque_limits)

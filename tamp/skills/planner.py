@@ -67,10 +67,12 @@ class MotionPlanner:
                phase: str = "main") -> Motion:
         """OMPL joint motion (straight line first) to ``goal``; raises PlanningFailure.
 
-        Blended timing; physics motions (friction-held riders) stop at their waypoints, as drives do."""
+        Blended timing; physics motions (friction-held riders) stop at their waypoints, as drives do,
+        on a path kept level (tamp.motion.level)."""
         start = self.world.robot.arm_q()
         m = plan_timed_joint_motion(start, np.asarray(goal, dtype=float), is_valid, self.limits, kind,
-                                    self.planner, self.time_limit, blended=(mode == KINEMATIC))
+                                    self.planner, self.time_limit, blended=(mode == KINEMATIC),
+                                    level=self._level_hold(mode))
         m = self._rider_timed(m, mode)
         self.world.set_robot(arm=m.trajectory.q[-1])
         return Motion("arm", kind, m, label, mode, phase)
@@ -84,6 +86,20 @@ class MotionPlanner:
         m = self._rider_timed(m, mode)
         self.world.set_robot(arm=m.trajectory.q[-1])
         return Motion("arm", kind, m, label, mode, phase)
+
+    def _level_hold(self, mode: str):
+        """What a physics arm motion keeps level: the held object's and its riders' axes, within
+        the tilt the rider timing accepts (tamp.motion.carry_limits.allowed_tilt_sine); None
+        without riders or with ``friction_limited`` off."""
+        from tamp.motion.carry_limits import allowed_tilt_sine, carry_limit_of
+        from tamp.motion.level import LevelHold
+
+        carry = carry_limit_of(self.world) if mode == PHYSICS and self.friction_limited else None
+        if carry is None:
+            return None
+        g = self.world.grasp
+        axes = [rel[:3, 2] for rel in (g.tcp_to_object, *g.riders.values())]
+        return LevelHold(np.array(axes), allowed_tilt_sine(carry))
 
     def _rider_timed(self, m, mode: str):
         """``m`` re-timed (stop at waypoints, slowed) so friction-held riders stay on the held
