@@ -35,6 +35,8 @@ ITERATIONS = 20  # Newton steps of one projection
 MAX_STEP = 0.2  # rad: the longest joint step of one (a linear step across a large tilt overshoots)
 DAMPING = 1e-4  # of the 2x2 normal equations (rad^2): steps stay bounded near a singular wrist
 MAX_JUMP = 3.0  # largest joint-space step between neighbouring projected states, in resolutions
+RESOLUTION = 0.02  # rad between checked states: the arm motions' (tamp.motion.pipeline's default)
+WALK_ROUNDS = 3  # walks of :func:`level_walk`, each from where the last ended
 BRANCH_GAP = 0.5  # rad: a level walk along the straight line ending farther from the goal is in another branch
 
 
@@ -128,24 +130,33 @@ def _segment_level(a: np.ndarray, b: np.ndarray, hold: LevelHold, resolution: fl
     return all(tilt_sine(q, hold) <= bound for q in segment_states(a, b, resolution))
 
 
+def level_walk(start: np.ndarray, goal: np.ndarray, hold: LevelHold, bounds: tuple[np.ndarray, np.ndarray],
+               resolution: float = RESOLUTION) -> np.ndarray | None:
+    """Where a walk from ``start`` ends that takes the straight line's steps towards ``goal``, each
+    projected level from the last (:func:`levelled`), walking again from where it ends up to
+    :data:`WALK_ROUNDS` times (the projections drift it off the line): ``goal`` itself when a line
+    stays level, None when the walk cannot stay level. It stays in ``start``'s wrist branch."""
+    p, b = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
+    for _ in range(WALK_ROUNDS):
+        line = segment_states(p, b, resolution)
+        if all(tilt_sine(q, hold) <= SEGMENT_TO * hold.max_sin for q in line):
+            return b
+        for prev, q in zip(line[:-1], line[1:], strict=True):
+            p = levelled(p + (q - prev), hold, bounds)
+            if p is None:
+                return None
+    return p
+
+
 def branch_gap(start: np.ndarray, goal: np.ndarray, hold: LevelHold, bounds: tuple[np.ndarray, np.ndarray],
-               resolution: float) -> float:
-    """How far (joint-space L2) from ``goal`` a level walk from ``start`` ends that follows the
-    straight line's steps, each projected level from the last (:func:`levelled`); 0 when the
-    line itself stays level, inf when the walk cannot stay level. A large gap means the two are
-    level in different wrist branches (the joint limits keep the Panda's wrist from flipping
-    while level): every planned path between them was refused (generated scene n12 H4 seed
-    10662: 27 of 27 box transfers, their straight lines tilting 31-47 deg, ended 1.9-4.0 rad off)."""
-    a, b = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
-    line = segment_states(a, b, resolution)
-    if all(tilt_sine(q, hold) <= SEGMENT_TO * hold.max_sin for q in line):
-        return 0.0
-    p = a
-    for prev, q in zip(line[:-1], line[1:], strict=True):
-        p = levelled(p + (q - prev), hold, bounds)
-        if p is None:
-            return float("inf")
-    return float(np.linalg.norm(p - b))
+               resolution: float = RESOLUTION) -> float:
+    """How far (joint-space L2) from ``goal`` the :func:`level_walk` from ``start`` ends (inf when
+    it cannot stay level). A large gap means the two are level in different wrist branches (the
+    joint limits keep the Panda's wrist from flipping while level): every planned path between them
+    was refused (generated scene n12 H4 seed 10662: 27 of 27 box transfers, their straight lines
+    tilting 31-47 deg, ended 1.9-4.0 rad off)."""
+    end = level_walk(start, goal, hold, bounds, resolution)
+    return float("inf") if end is None else float(np.linalg.norm(end - np.asarray(goal, dtype=float)))
 
 
 def level_path(path: PlannedPath, hold: LevelHold, is_valid: IsValid, bounds: tuple[np.ndarray, np.ndarray],

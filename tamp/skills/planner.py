@@ -72,7 +72,7 @@ class MotionPlanner:
         start = self.world.robot.arm_q()
         m = plan_timed_joint_motion(start, np.asarray(goal, dtype=float), is_valid, self.limits, kind,
                                     self.planner, self.time_limit, blended=(mode == KINEMATIC),
-                                    level=self._level_hold(mode))
+                                    level=self.level_hold(mode))
         m = self._rider_timed(m, mode)
         self.world.set_robot(arm=m.trajectory.q[-1])
         return Motion("arm", kind, m, label, mode, phase)
@@ -87,7 +87,7 @@ class MotionPlanner:
         self.world.set_robot(arm=m.trajectory.q[-1])
         return Motion("arm", kind, m, label, mode, phase)
 
-    def _level_hold(self, mode: str):
+    def level_hold(self, mode: str):
         """What a physics arm motion keeps level: the held object's and its riders' axes, within
         the tilt the rider timing accepts (tamp.motion.carry_limits.allowed_tilt_sine); None
         without riders or with ``friction_limited`` off."""

@@ -12,6 +12,7 @@ from tamp.motion.level import (
     TiltError,
     branch_gap,
     level_path,
+    level_walk,
     levelled,
     tilt_sine,
 )
@@ -100,6 +101,18 @@ def test_a_levelled_path_that_collides_is_refused():
     blocked = lambda q: not (0.5 < q[0] < 0.7)  # noqa: E731  joint 1 passes this band on any path between them
     with pytest.raises(TiltError, match="collides"):
         level_path(_path(HOME, goal), HOLD, blocked, BOUNDS, RES)
+
+
+def test_a_level_walk_within_a_branch_ends_on_its_goal():
+    """One walk drifts off the line as each step is projected (0.11 rad here); walking again from
+    where it ended reaches the goal, whose own straight line is then level."""
+    goal = _level_goal()
+    assert np.array_equal(level_walk(HOME, goal, HOLD, BOUNDS), goal)
+    rng = np.random.default_rng(1)
+    for _ in range(6):
+        other = levelled(np.clip(HOME + rng.uniform(-1.5, 1.5, 7), *BOUNDS), HOLD, BOUNDS)
+        if other is not None:
+            assert branch_gap(HOME, other, HOLD, BOUNDS) == 0.0
 
 
 def test_the_branch_gap_is_zero_for_a_level_line_small_within_a_branch_and_large_across_a_wrist_flip():

@@ -461,7 +461,12 @@ def test_a_transfer_with_riders_is_planned_level_where_its_straight_line_would_t
     it), so the transfer is planned level (tamp.motion.level) and timed with the riders on."""
     from robots.kinematics import tcp_transform
     from scenes.layout_sim import scene_from_categories
-    from tamp.motion.carry_limits import RiderSlipError, allowed_tilt_sine, arm_carry_timing, carry_limit_of
+    from tamp.motion.carry_limits import (
+        RiderSlipError,
+        allowed_tilt_sine,
+        arm_carry_timing,
+        carry_limit_of,
+    )
     from tamp.motion.level import levelled, tilt_sine
     from tamp.motion.planning import segment_states
     from tamp.skills.command import PHYSICS
@@ -481,7 +486,7 @@ def test_a_transfer_with_riders_is_planned_level_where_its_straight_line_would_t
                 world.set_robot(**{"arm" if step.group == "arm" else "base": step.motion.trajectory.q[-1]})
         world.set_robot(gripper=cmd.grasp.contact_width)
         world.attach("tray_0", riders=["cup_0"])
-        hold = mp._level_hold(PHYSICS)
+        hold = mp.level_hold(PHYSICS)
         assert hold is not None and hold.max_sin == pytest.approx(allowed_tilt_sine(carry_limit_of(world)))
         start = world.robot.arm_q()
         bounds = (world.config.arm.position_min, world.config.arm.position_max)
@@ -506,3 +511,4 @@ def test_a_transfer_with_riders_is_planned_level_where_its_straight_line_would_t
         assert np.allclose(q[0], start) and np.allclose(q[-1], goal)
         assert max(tilt_sine(x, hold) for x in q[::5]) <= hold.max_sin
         assert "riders' demand" in m.motion.trajectory.note
+
