@@ -23,3 +23,27 @@ def test_the_grouping_bucket_is_where_the_run_plans():
     src = (ROOT / "tamp/execution/runner.py").read_text()
     body = src.split("def _plan_with_relations", 1)[1].split("\ndef ", 1)[0]
     assert "plan_groups(" in body and "task_plan(" in body
+
+
+def test_wall_buckets_time_each_entry_points_outermost_calls_and_put_the_functions_back(load_script):
+    """--wall: every binding of an entry point is wrapped (here pipeline's imported plan_joint_path
+    and the timing it calls), each bucket counts its outermost calls, and all is restored after."""
+    import numpy as np
+    import pybullet
+
+    import tamp.motion.pipeline as pipeline
+    import tamp.motion.planning as planning
+    from robots.config import arm_limits, load_robot_config
+
+    script = load_script("profile_run")
+    before = (planning.plan_joint_path, pipeline.plan_joint_path, pybullet.stepSimulation)
+    home = np.asarray(load_robot_config().home, dtype=float)
+    with script.wall_buckets() as b:
+        assert pipeline.plan_joint_path is not before[1] and pybullet.stepSimulation is not before[2]
+        pipeline.plan_timed_joint_motion(home, home + 0.2, lambda q: True, arm_limits())
+        pipeline.plan_timed_joint_motion(home + 0.2, home, lambda q: True, arm_limits())
+    planning_bucket = "OMPL + Cartesian planning (incl. collision)"
+    assert b[planning_bucket][1] == 2 and b[planning_bucket][0] > 0.0
+    assert b["trajectory timing (incl. blend re-checks)"][1] >= 2
+    assert b["physics (stepSimulation)"] == [0.0, 0]
+    assert (planning.plan_joint_path, pipeline.plan_joint_path, pybullet.stepSimulation) == before
