@@ -116,6 +116,8 @@ def solve_ik(
     collided = 0
     for k in range(attempts):
         q0 = starts[k] if k < len(starts) else rng.uniform(limits.position_min, limits.position_max)
+        if k < len(starts) and any(np.array_equal(q0, s) for s in starts[:k]):
+            continue  # the same descent again (a seed that is home): it would end where that one did
         q, pe, oe = _solve_once(
             q0, local, limits, iterations=iterations, position_tol=position_tol, orientation_tol=orientation_tol
         )

@@ -141,3 +141,16 @@ def test_a_stalled_descent_stops_early_with_the_same_best_error(monkeypatch):
     assert pe > 5e-4 and len(calls) == 150
     assert stopped < 100
     assert pe == pytest.approx(pe_full, rel=0.05)
+
+
+def test_a_seed_that_is_home_is_not_descended_from_twice():
+    """The starts are the seeds, then home: a home seed would repeat the home descent exactly (the
+    pick's pre-grasp IK is seeded with home; 1,049 failed descents in a 15-object run)."""
+    cfg = load_robot_config()
+    home = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
+    near = transform(rot_x(np.pi), (0.55, 0.0, 0.8))
+    tried = []
+    with pytest.raises(IKFailure, match="all collide"):
+        solve_ik(near, (0, 0, 0), cfg.arm, seeds=[home], is_valid=lambda q: tried.append(q.copy()) or False, attempts=8)
+    assert len(tried) >= 2  # home once, then the random restarts that converged
+    assert all(not np.allclose(a, b, atol=1e-6) for k, a in enumerate(tried) for b in tried[:k])
