@@ -28,6 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from robots.limits import JointLimits
+from tamp.motion.level import tilt_sines
 from tamp.motion.timing import (
     IsValid,
     first_invalid_sample,
@@ -218,7 +219,7 @@ def held_object_demand(traj: TimedTrajectory, poses_at: PosesAt, stride: int = A
     tilt term alone (time cannot slow it)."""
     idx = np.unique(np.r_[np.arange(0, traj.samples, stride), traj.samples - 1])
     poses = np.array([poses_at(traj.q[k]) for k in idx])  # (samples, points, 4, 4)
-    tilt = np.sin(np.arccos(np.clip(poses[:, :, 2, 2], -1.0, 1.0))) * G
+    tilt = tilt_sines(poses[:, :, :3, 2]) * G
     static = float(tilt.max())
     if len(idx) < 3:
         return static, static

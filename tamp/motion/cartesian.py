@@ -23,6 +23,7 @@ from tamp.motion.planning import (
     UnreachablePoseError,
     clamp_start,
     first_invalid_on_path,
+    reduce_waypoints,
 )
 
 ForwardKinematics = Callable[[np.ndarray], np.ndarray]  # q -> 4x4 tool pose
@@ -82,16 +83,7 @@ def _reduce(dense: np.ndarray, poses: list[np.ndarray], fk: ForwardKinematics, c
         ok = first_invalid_on_path(dense[[a, b]], check, resolution) is None
         return ok, worst_k
 
-    keep, stack = {0, len(dense) - 1}, [(0, len(dense) - 1)]
-    while stack:
-        a, b = stack.pop()
-        if b - a <= 1:
-            continue
-        ok, split = segment_ok(a, b)
-        if not ok:
-            keep.add(split)
-            stack += [(a, split), (split, b)]
-    return sorted(keep)
+    return reduce_waypoints(len(dense), segment_ok)
 
 
 def _ik_bisect(ik: InverseKinematics, a: np.ndarray, b: np.ndarray, seed: np.ndarray, max_joint_step: float,

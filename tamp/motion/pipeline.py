@@ -18,7 +18,7 @@ import numpy as np
 from robots.limits import JointLimits
 from tamp.motion.carry_limits import CarryLimit, carry_timing
 from tamp.motion.cartesian import ForwardKinematics, InverseKinematics, cartesian_path
-from tamp.motion.level import BRANCH_GAP, LevelHold, TiltError, branch_gap, level_path
+from tamp.motion.level import BRANCH_GAP, LevelHold, across_branches, branch_gap, level_path
 from tamp.motion.planning import IsValid, PlannedPath, Routes, plan_base_path, plan_joint_path
 from tamp.motion.timing import time_blended_or_stop, time_stop_at_waypoints
 from tamp.motion.trajectory import TimedTrajectory
@@ -89,20 +89,19 @@ def plan_timed_joint_motion(
     level: LevelHold | None = None,
 ) -> TimedMotion:
     """Plan a joint-space motion inside ``limits``' bounds and time it (blended by default);
-    with ``level`` (a held stack with riders) the path is kept level (tamp.motion.level)."""
+    with ``level`` (a held stack with riders) the path is kept level (tamp.motion.level) and timed
+    stopping at its waypoints (a blend would cut its corners)."""
     bounds = (limits.position_min, limits.position_max)
 
     def plan() -> PlannedPath:
-        if level is not None:
-            gap = branch_gap(start, goal, level, bounds, resolution)
-            if gap > BRANCH_GAP:
-                raise TiltError(f"the goal is level in another wrist branch: a level walk from the start "
-                                f"ends {gap:.2f} rad from it")
+        if level is not None and is_valid(start) and is_valid(goal) \
+                and branch_gap(start, goal, level, bounds, resolution) > BRANCH_GAP:
+            return across_branches(start, goal, level, is_valid, bounds, resolution)  # no sampling
         path = plan_joint_path(start, goal, is_valid, bounds, planner=planner, time_limit=time_limit,
                                resolution=resolution, attempts=attempts)
         return path if level is None else level_path(path, level, is_valid, bounds, resolution)
 
-    return _planned_and_timed(kind, plan, limits, is_valid, blended, resolution)
+    return _planned_and_timed(kind, plan, limits, is_valid, blended and level is None, resolution)
 
 
 def plan_timed_cartesian_motion(

@@ -124,6 +124,23 @@ def first_invalid_on_path(
     return None
 
 
+def reduce_waypoints(count: int, segment_ok: Callable[[int, int], tuple[bool, int]]) -> list[int]:
+    """Indices of the ``count`` dense states to keep (0 and the last always): a segment (a, b) is
+    kept whole when ``segment_ok(a, b)`` says so, else split at the index it names (a < split < b)
+    and both halves judged again (Douglas-Peucker in joint space); neighbours are never judged."""
+    keep, stack = {0, count - 1}, [(0, count - 1)]
+    while stack:
+        a, b = stack.pop()
+        if b - a <= 1:
+            continue
+        ok, split = segment_ok(a, b)
+        if not ok:
+            split = min(b - 1, max(a + 1, split))
+            keep.add(split)
+            stack += [(a, split), (split, b)]
+    return sorted(keep)
+
+
 def _in_bounds(q: np.ndarray, low: np.ndarray, high: np.ndarray) -> bool:
     return bool(np.all(q >= low) and np.all(q <= high))
 

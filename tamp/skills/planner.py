@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from robots.kinematics import wrap_angle
+from tamp.motion.level import LevelHold
 from tamp.motion.pipeline import (
     plan_timed_base_motion,
     plan_timed_cartesian_motion,
@@ -87,19 +88,28 @@ class MotionPlanner:
         self.world.set_robot(arm=m.trajectory.q[-1])
         return Motion("arm", kind, m, label, mode, phase)
 
-    def level_hold(self, mode: str):
+    def _carry(self, mode: str):
+        """The held stack's CarryLimit for a ``mode`` motion (tamp.motion.carry_limits.carry_limit_of):
+        None in kinematic mode, without riders, or with ``friction_limited`` off."""
+        from tamp.motion.carry_limits import carry_limit_of
+
+        return carry_limit_of(self.world) if mode == PHYSICS and self.friction_limited else None
+
+    def _stack_offsets(self) -> list[np.ndarray]:
+        """The held object's and each rider's pose relative to the TCP."""
+        g = self.world.grasp
+        return [g.tcp_to_object, *g.riders.values()]
+
+    def level_hold(self, mode: str) -> LevelHold | None:
         """What a physics arm motion keeps level: the held object's and its riders' axes, within
         the tilt the rider timing accepts (tamp.motion.carry_limits.allowed_tilt_sine); None
-        without riders or with ``friction_limited`` off."""
-        from tamp.motion.carry_limits import allowed_tilt_sine, carry_limit_of
-        from tamp.motion.level import LevelHold
+        when there is no carry limit (:meth:`_carry`)."""
+        from tamp.motion.carry_limits import allowed_tilt_sine
 
-        carry = carry_limit_of(self.world) if mode == PHYSICS and self.friction_limited else None
+        carry = self._carry(mode)
         if carry is None:
             return None
-        g = self.world.grasp
-        axes = [rel[:3, 2] for rel in (g.tcp_to_object, *g.riders.values())]
-        return LevelHold(np.array(axes), allowed_tilt_sine(carry))
+        return LevelHold(np.array([rel[:3, 2] for rel in self._stack_offsets()]), allowed_tilt_sine(carry))
 
     def _rider_timed(self, m, mode: str):
         """``m`` re-timed (stop at waypoints, slowed) so friction-held riders stay on the held
@@ -112,19 +122,13 @@ class MotionPlanner:
         from dataclasses import replace
 
         from robots.kinematics import tcp_transform
-        from tamp.motion.carry_limits import (
-            RiderSlipError,
-            TorqueLimitError,
-            arm_carry_timing,
-            carry_limit_of,
-        )
+        from tamp.motion.carry_limits import RiderSlipError, TorqueLimitError, arm_carry_timing
 
-        carry = carry_limit_of(self.world) if mode == PHYSICS and self.friction_limited else None
+        carry = self._carry(mode)
         if carry is None:
             return m
-        g = self.world.grasp
         base = self.world.robot.base_pose()
-        offsets = [g.tcp_to_object, *g.riders.values()]  # the held object and each rider, from the TCP
+        offsets = self._stack_offsets()
 
         def poses_at(q: np.ndarray) -> list[np.ndarray]:
             tcp = tcp_transform(q, base)
@@ -161,9 +165,7 @@ class MotionPlanner:
         d[2] = wrap_angle(d[2])
         if np.abs(d).max() < 1e-6:
             return None
-        from tamp.motion.carry_limits import carry_limit_of
-
-        carry = carry_limit_of(self.world) if mode == PHYSICS and self.friction_limited else None
+        carry = self._carry(mode)
         m = plan_timed_base_motion(start, goal, is_valid, self.base_limits, self.base_bounds, self.planner,
                                    self.time_limit, blended=True, carry=carry, routes=self.routes,
                                    attempts=sample_attempts if sample else 0)

@@ -15,6 +15,7 @@ from tamp.motion.level import (
     level_walk,
     levelled,
     tilt_sine,
+    tilt_sines,
 )
 from tamp.motion.planning import PlannedPath, PlanStats, segment_states
 
@@ -123,3 +124,56 @@ def test_the_branch_gap_is_zero_for_a_level_line_small_within_a_branch_and_large
     start = levelled(np.array([-1.23, -0.24, 1.31, -2.69, -2.69, 3.70, -2.24]), HOLD, BOUNDS)
     goal = levelled(np.array([-0.19, -0.58, 0.71, -3.07, 0.65, 2.51, 1.45]), HOLD, BOUNDS)
     assert branch_gap(start, goal, HOLD, BOUNDS, RES) > BRANCH_GAP
+
+
+def test_every_axis_of_the_hold_is_levelled_not_only_the_held_objects():
+    """A rider sitting 2 deg off the held object: both end within the target (1.5 deg here)."""
+    off = np.array([np.sin(np.radians(2.0)), 0.0, -np.cos(np.radians(2.0))])
+    hold = LevelHold(np.array([[0.0, 0.0, -1.0], off]), 0.09)
+    bent = HOME.copy()
+    bent[5] += 0.2
+    p = levelled(bent, hold, BOUNDS)
+    assert p is not None and tilt_sine(p, hold) <= PROJECT_TO * hold.max_sin + 1e-12
+
+
+def test_a_configuration_outside_the_limits_comes_back_inside_them():
+    outside = HOME.copy()
+    outside[0] = BOUNDS[1][0] + 0.3  # level, but beyond joint 1's limit
+    p = levelled(outside, HOLD, BOUNDS)
+    assert p is not None and np.all(p <= BOUNDS[1]) and np.all(p >= BOUNDS[0])
+
+
+def test_a_path_within_the_allowed_tilt_that_cannot_be_projected_comes_back_as_it_was():
+    """Its start tilts 0.9 of the allowed (beyond what a projected segment may reach), as a grasp
+    in physics can leave it: the timing accepts the path, so levelling must not refuse it."""
+    start = HOME.copy()
+    start[5] += np.arcsin(0.9 * HOLD.max_sin)
+    turned = start + np.array([0.4, 0, 0, 0, 0, 0, 0.4])  # joints 1 and 7: the tilt stays as it is
+    path = _path(start, turned)
+    assert SEGMENT_TO * HOLD.max_sin < _max_tilt(path) <= HOLD.max_sin
+    assert level_path(path, HOLD, lambda q: True, BOUNDS, RES) is path
+
+
+def test_a_tilt_sine_is_one_for_an_axis_at_or_below_the_horizontal():
+    z = np.array([[0.0, 0.0, 1.0], [0.6, 0.0, 0.8], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
+    assert np.allclose(tilt_sines(z), [0.0, 0.6, 1.0, 1.0])
+
+
+def test_a_joint_motion_with_a_hold_is_planned_level_or_refused_across_wrist_branches():
+    """plan_timed_joint_motion(level=...): a tilting straight line comes back levelled (and timed
+    stopping at its waypoints); a goal level only in another wrist branch is refused before any
+    sampling."""
+    from robots.config import arm_limits
+    from tamp.motion.pipeline import plan_timed_joint_motion
+    from tamp.motion.trajectory import STOP_AT_WAYPOINTS
+
+    goal = _level_goal()
+    m = plan_timed_joint_motion(HOME, goal, lambda q: True, arm_limits(), level=HOLD)
+    assert m.path.stats.planner.endswith("+level") and m.trajectory.timing == STOP_AT_WAYPOINTS
+    assert max(tilt_sine(q, HOLD) for q in m.trajectory.q[::4]) <= HOLD.max_sin
+    start = levelled(np.array([-1.23, -0.24, 1.31, -2.69, -2.69, 3.70, -2.24]), HOLD, BOUNDS)
+    other = levelled(np.array([-0.19, -0.58, 0.71, -3.07, 0.65, 2.51, 1.45]), HOLD, BOUNDS)
+    with pytest.raises(TiltError, match="another wrist branch"):
+        plan_timed_joint_motion(start, other, lambda q: True, arm_limits(), level=HOLD)
+    plain = plan_timed_joint_motion(start, other, lambda q: True, arm_limits())  # without the hold: planned
+    assert plain.path.stats.straight_line

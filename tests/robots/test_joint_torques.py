@@ -10,7 +10,7 @@ import pybullet as pb
 import pytest
 
 from robots.config import arm_limits
-from robots.kinematics import tcp_transform, transform
+from robots.kinematics import rot_x, tcp_transform, transform
 from scenes.world_physics import settle
 from tamp.motion.carry_limits import (
     TORQUE_SAFETY,
@@ -130,8 +130,10 @@ def test_the_planner_refuses_a_carry_the_arm_cannot_hold():
     with World(scene) as w:
         w.set_robot(base=FREE_FLOOR, arm=REACH_OUT)
         tcp = w.robot.tcp_transform()
-        w.set_object_pose("pot_0", tcp @ RIM)
-        w.set_object_pose("cup_0", tcp @ RIM @ transform(None, (0.0, 0.0, w.rest_height("pot", "cup"))))
+        upright = RIM @ transform(rot_x(np.pi))  # the pot's z axis up, against the TCP's (an upside-down
+        # pot's riders would slide first: tamp.motion.level.tilt_sines)
+        w.set_object_pose("pot_0", tcp @ upright)
+        w.set_object_pose("cup_0", tcp @ upright @ transform(None, (0.0, 0.0, w.rest_height("pot", "cup"))))
         w.attach("pot_0", riders=["cup_0"])
         mp = MotionPlanner(w)
         with pytest.raises(ArmOverload, match="joint 2"):
