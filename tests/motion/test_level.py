@@ -177,3 +177,21 @@ def test_a_joint_motion_with_a_hold_is_planned_level_or_refused_across_wrist_bra
         plan_timed_joint_motion(start, other, lambda q: True, arm_limits(), level=HOLD)
     plain = plan_timed_joint_motion(start, other, lambda q: True, arm_limits())  # without the hold: planned
     assert plain.path.stats.straight_line
+
+
+def test_a_chord_that_stays_level_but_collides_is_split():
+    """Joints 1 and 7 turn about the vertical here, so every chord between these states is level;
+    the one from the first to the last crosses a blocked region the polyline goes round."""
+    from tamp.motion.level import _reduce
+
+    a, b, c = HOME.copy(), HOME.copy(), HOME.copy()
+    b[0] += 1.0
+    c[0] += 1.0
+    c[6] += 1.0
+    pts = np.vstack([segment_states(a, b, RES)[:-1], segment_states(b, c, RES)])
+    blocked = lambda q: not (abs((q[0] - HOME[0]) - (q[6] - HOME[6])) < 0.2 and 0.3 < q[0] - HOME[0] < 0.7)  # noqa: E731
+    assert all(blocked(q) for q in pts)
+    keep = _reduce(pts, HOLD, blocked, RES)
+    assert len(keep) >= 3 and all(blocked(q) for i, j in zip(keep[:-1], keep[1:], strict=True)
+                                  for q in segment_states(pts[i], pts[j], RES))
+    assert _reduce(pts, HOLD, lambda q: True, RES) == [0, len(pts) - 1]
