@@ -227,16 +227,17 @@ def _reduce(pts: np.ndarray, hold: LevelHold, is_valid: IsValid, resolution: flo
 
 def across_branches(start: np.ndarray, goal: np.ndarray, hold: LevelHold, is_valid: IsValid,
                     bounds: tuple[np.ndarray, np.ndarray], resolution: float) -> PlannedPath:
-    """A level path from ``start`` to ``goal`` through one levelled midpoint, for a pair whose
-    :func:`branch_gap` is large, instead of a sampled path: on the 27 such box transfers of
-    generated scene n12 H4 seed 10662 none of the sampled paths could be levelled (0.06-1.0 s
-    each), nor could this one. Raises TiltError."""
+    """The two straight segments through one levelled midpoint, when both stay level and free, for
+    a pair whose :func:`branch_gap` is large, instead of a sampled path: on the 27 such box
+    transfers of generated scene n12 H4 seed 10662 none of the sampled paths could be levelled
+    (0.06-1.0 s each), and no path through one of 200 random level midpoints was level. Some
+    random level pairs with a large gap are joined so. Raises TiltError."""
     a, b = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
     mid = levelled(0.5 * (a + b), hold, bounds)
-    if mid is None:
-        raise TiltError("the goal is level only in another wrist branch: no level midpoint")
-    try:
-        return level_path(PlannedPath(np.array([a, mid, b]), PlanStats("level midpoint", False)), hold, is_valid,
-                          bounds, resolution)
-    except TiltError as exc:
-        raise TiltError(f"the goal is level only in another wrist branch: the path through a level midpoint: {exc}") from exc
+    wp = None if mid is None else np.array([a, mid, b])
+    if wp is None or _path_tilt(wp, hold, resolution) > SEGMENT_TO * hold.max_sin:
+        raise TiltError("the goal is level only in another wrist branch: a level walk along the straight line "
+                        "ends far from it, and the path through a level midpoint tilts")
+    if first_invalid_on_path(wp, is_valid, resolution) is not None:
+        raise TiltError("the goal is level only in another wrist branch: the path through a level midpoint collides")
+    return PlannedPath(wp, PlanStats("level midpoint", False))

@@ -195,3 +195,19 @@ def test_a_chord_that_stays_level_but_collides_is_split():
     assert len(keep) >= 3 and all(blocked(q) for i, j in zip(keep[:-1], keep[1:], strict=True)
                                   for q in segment_states(pts[i], pts[j], RES))
     assert _reduce(pts, HOLD, lambda q: True, RES) == [0, len(pts) - 1]
+
+
+def test_across_branches_takes_two_level_segments_through_a_level_midpoint_or_says_why_not():
+    from tamp.motion.level import across_branches
+
+    goal = _level_goal()  # its straight line tilts 0.18: through a levelled midpoint both halves are level
+    path = across_branches(HOME, goal, HOLD, lambda q: True, BOUNDS, RES)
+    assert len(path.waypoints) == 3 and np.array_equal(path.waypoints[0], HOME) and np.array_equal(path.waypoints[-1], goal)
+    assert _max_tilt(path) <= SEGMENT_TO * HOLD.max_sin + 1e-3
+    mid = path.waypoints[1]
+    with pytest.raises(TiltError, match="collides"):
+        across_branches(HOME, goal, HOLD, lambda q: float(np.linalg.norm(q - mid)) > 0.05, BOUNDS, RES)
+    start = levelled(np.array([-1.23, -0.24, 1.31, -2.69, -2.69, 3.70, -2.24]), HOLD, BOUNDS)
+    other = levelled(np.array([-0.19, -0.58, 0.71, -3.07, 0.65, 2.51, 1.45]), HOLD, BOUNDS)
+    with pytest.raises(TiltError, match="tilts"):
+        across_branches(start, other, HOLD, lambda q: True, BOUNDS, RES)
