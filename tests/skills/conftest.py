@@ -18,3 +18,16 @@ def far_object_scene(name="far"):
     where = {"bowl_0": (0.0, 0.0), "cup_0": (0.35, -0.85), "saucer_0": (-0.3, -0.85)}
     objects = tuple(replace(o, position=where[o.id]) for o in scene.objects)
     return replace(scene, objects=objects, layout=layout)
+
+
+def settle_cup_on_tray(world) -> None:
+    """cup_0 put at rest on tray_0 (both in ``world``'s scene), after the scene itself settled."""
+    import numpy as np
+
+    from scenes.world_physics import settle
+
+    settle(world, 0.2)
+    on_tray = np.eye(4)
+    on_tray[2, 3] = world.rest_height("tray", "cup")
+    world.set_object_pose("cup_0", world.object_pose("tray_0") @ on_tray)
+    settle(world, 0.3)

@@ -4,9 +4,10 @@ import numpy as np
 import pytest
 
 from scenes.world import World
-from scenes.world_physics import settle
 from tamp.skills import Command, MotionPlanner, pick
 from tamp.skills.command import Motion
+
+from .conftest import settle_cup_on_tray
 
 
 def test_a_transfer_with_riders_is_planned_level_where_its_straight_line_would_tilt_them_off():
@@ -22,11 +23,7 @@ def test_a_transfer_with_riders_is_planned_level_where_its_straight_line_would_t
 
     scene = scene_from_categories(["tray", "cup"], 0, "level")
     with World(scene) as world:
-        settle(world, 0.2)
-        tray = world.object_pose("tray_0")
-        world.set_object_pose("cup_0", tray @ np.array([[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, world.rest_height("tray", "cup")],
-                                                        [0, 0, 0, 1]]))
-        settle(world, 0.3)
+        settle_cup_on_tray(world)
         mp = MotionPlanner(world)
         cmd = pick(world, mp, "tray_0", riders=("cup_0",))
         assert isinstance(cmd, Command)

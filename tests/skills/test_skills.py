@@ -15,7 +15,7 @@ from tamp.motion.world_adapter import collisions
 from tamp.skills import Command, Infeasible, MotionPlanner, drive, pick, place
 from tamp.skills.command import Attach, Close, Motion
 
-from .conftest import far_object_scene
+from .conftest import far_object_scene, settle_cup_on_tray
 
 
 def _state(world, held_tol=False, ids=None):
@@ -419,11 +419,7 @@ def test_a_stack_is_not_placed_where_the_pose_above_passes_a_tall_neighbour_with
 
     scene = scene_from_categories(["tray", "cup", "pot"], 0, "beside")
     with World(scene) as world:
-        settle(world, 0.2)
-        tray = world.object_pose("tray_0")
-        world.set_object_pose("cup_0", tray @ np.array([[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, world.rest_height("tray", "cup")],
-                                                        [0, 0, 0, 1]]))
-        settle(world, 0.3)
+        settle_cup_on_tray(world)
         mp = MotionPlanner(world)
         cmd = pick(world, mp, "tray_0", riders=("cup_0",))
         assert isinstance(cmd, Command)
