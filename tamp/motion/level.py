@@ -142,7 +142,7 @@ def level_walk(start: np.ndarray, goal: np.ndarray, hold: LevelHold, bounds: tup
     p, b = np.asarray(start, dtype=float), np.asarray(goal, dtype=float)
     for _ in range(WALK_ROUNDS):
         line = segment_states(p, b, resolution)
-        if _line_sines(p, b, hold, resolution).max() <= SEGMENT_TO * hold.max_sin:
+        if max(tilt_sine(q, hold) for q in line) <= SEGMENT_TO * hold.max_sin:
             return b
         for prev, q in zip(line[:-1], line[1:], strict=True):
             p = levelled(p + (q - prev), hold, bounds)
