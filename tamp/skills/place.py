@@ -11,7 +11,8 @@ place yaws (``yaws``); with friction-held riders only bases where the hand moves
 candidate is planned whole inside ``World.saved()``: drive (arm as it is, or tucked when the
 lifted arm would sweep over the table), transfer above the place pose (during the drive where the
 whole-body sweep is free: tamp.skills.alongside), lower, detach, open to the
-widest free width, settle, retreat back along the approach, and (in the cabinet) transit home. The
+widest free width, retreat back along the approach (in physics: the stack settles meanwhile), settle
+for what is left of SETTLE_S, and (in the cabinet) transit home. The
 drive (and its tuck) are the command's "carry" phase, the tuck home its "home" phase (a drive back
 that follows tucks as it sets off instead: tamp.skills.alongside).
 """
@@ -31,7 +32,8 @@ from tamp.skills.command import KINEMATIC, PHYSICS, Command, Detach, Infeasible,
 from tamp.skills.drive import tuck
 from tamp.skills.planner import SAMPLE_ATTEMPTS, MotionPlanner
 
-SETTLE_S = 0.4  # s of physics after each release
+SETTLE_S = 0.4  # s of physics after each release, the retreat's included
+SETTLE_STEP = 1e-3  # s: a remainder shorter than this is not settled on its own
 MATCHED_BACKOFFS = (0.0, 0.05, 0.10, 0.15, 0.20, 0.30)  # m: the matched base, then stepped back from the furniture
 RIDER_TRANSFER = 0.6  # m: with riders on board, the farthest the hand may move relative to the base (its timing keeps them: MotionPlanner._rider_timed)
 CARRY = "carry"
@@ -158,10 +160,11 @@ def _plan(world, mp: MotionPlanner, oid: str, support: str, base, q_pre, tcp, op
         steps.append(Detach(oid))
         width = release_width(world, oid, open_width)
         world.set_robot(gripper=width)
-        steps += [Open(width, f"release {oid}", timed=True), Settle(SETTLE_S, f"settle {oid}")]
+        steps.append(Open(width, f"release {oid}", timed=True))
         stage = "retreat"
         back = world.robot.tcp_transform() @ transform(None, (0.0, 0.0, -APPROACH_DISTANCE))
-        steps.append(mp.arm_line(back, mp.checker(allowed=[("robot", oid)]), "retreat", f"retreat from {oid}"))
+        retreat = mp.arm_line(back, mp.checker(allowed=[("robot", oid)]), "retreat", f"retreat from {oid}", PHYSICS)
+        steps += [retreat, *settle_after(retreat.motion.trajectory.duration, oid)]
         if home:
             stage = "home"
             steps += tuck(world, mp, f"home after placing {oid}", phase=HOME)
@@ -169,6 +172,14 @@ def _plan(world, mp: MotionPlanner, oid: str, support: str, base, q_pre, tcp, op
         why[f"{stage}: {exc.reason}"] += 1
         return None
     return steps
+
+
+def settle_after(retreat_s: float, oid: str) -> list[Settle]:
+    """What is left of the settling after a release once the retreat (in physics: the released
+    stack settles while the hand backs away, as on the robot) has run ``retreat_s``: a Settle for
+    the rest of SETTLE_S, or none."""
+    rest = SETTLE_S - retreat_s
+    return [Settle(rest, f"settle {oid}")] if rest > SETTLE_STEP else []
 
 
 def _known_carry(world, mp: MotionPlanner, oid: str, support: str, base, mode: str, carries: dict) -> list:
