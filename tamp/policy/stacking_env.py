@@ -112,6 +112,23 @@ class StackingEnv:
         mask[:, 0] |= idle  # finished or padded scenes: a no-op action 0
         return mask
 
+    def select(self, rows: torch.Tensor) -> StackingEnv:
+        """A new environment holding the episodes of ``rows`` (repeats allowed), state and history
+        copied, for searches that branch one state into several."""
+        env = object.__new__(StackingEnv)
+        env.batch = self.batch.index(rows)
+        env.start_layer = self.start_layer[rows]
+        env.semantic_rule, env.layer_rule, env.close_action = self.semantic_rule, self.layer_rule, self.close_action
+        env.free, env.top, env.load = self.free[rows], self.top[rows], self.load[rows]
+        env.n_groups, env.path = self.n_groups[rows], self.path[rows]
+        env.actions = [a[rows] for a in self.actions]
+        env.starts = [a[rows] for a in self.starts]
+        env.active_log = [a[rows] for a in self.active_log]
+        env._rows = torch.arange(len(rows), device=rows.device)
+        env._heights = None
+        env.action_mask = self.action_mask[rows]
+        return env
+
     @property
     def close_index(self) -> int:
         """The action that closes the open stack early (N)."""

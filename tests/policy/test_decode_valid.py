@@ -11,9 +11,8 @@ from tamp.grouping.plan import check_groups
 from tamp.grouping.problem import GroupingProblem
 from tamp.policy.batch import make_batch
 from tamp.relations import get_relations
-from tamp.scene import scene_from_dict
 
-from .conftest import problem_of, tiny_policy
+from .conftest import custom_scenes, problem_of, tiny_policy
 
 POLICIES = {
     "hrl": tiny_policy("hrl", semantic_rule=True, layer_rule=True, close_action=True),
@@ -41,23 +40,6 @@ def test_generated_scenes_of_mixed_sizes_decode_to_valid_plans(sizes, kind, mode
     with torch.no_grad():
         r = POLICIES[kind].rollout(make_batch(problems), mode, gen=torch.Generator().manual_seed(1))
     _check(problems, r)
-
-
-@st.composite
-def custom_scenes(draw):
-    """Scenes with their own random acyclic support matrix, weights and semantic pairs."""
-    m = draw(st.integers(1, 14))
-    order = draw(st.permutations(list(range(m))))
-    w_max = draw(st.floats(0.5, 4.0))
-    objects = [
-        {"id": f"o{k}", "category": "thing", "position": [draw(st.floats(-5, 5)), draw(st.floats(-5, 5))], "weight": draw(st.floats(0.01, w_max))}
-        for k in range(m)
-    ]
-    rank = {o: r for r, o in enumerate(order)}
-    support = [[int(rank[i] < rank[j] and draw(st.booleans())) for j in range(m)] for i in range(m)]
-    pairs = [[f"o{i}", f"o{j}"] for i in range(m) for j in range(m) if support[i][j] and draw(st.integers(0, 5)) == 0]
-    doc = {"format": "tamp-scene/1", "params": {"W_max": w_max, "L1": draw(st.floats(1, 10))}, "objects": objects, "support": support, "semantic": pairs}
-    return scene_from_dict(doc)
 
 
 @settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])

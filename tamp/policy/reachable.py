@@ -1,0 +1,84 @@
+"""The best plan the low-level MDP can reach: a beam search over StackingEnv's own action masks.
+
+A learned decoder can only produce plans its masks allow. With the paper's rules (Eq. 17 start,
+Eq. 18 semantic partner first, Eq. 19 lowest layer, no early close: tamp.policy.stacking_env)
+that set excludes many optimal plans, so the best of it bounds from below what any policy
+trained in that MDP can reach. The search keeps the ``width`` states of lowest
+``partial T + lower bound of the rest`` (the assignment relaxation over the free objects and the
+open stack's top: tamp.grouping.bounds' arc form), merging states with the same free objects,
+top and load. Its plan is reachable by construction; with ``width`` large enough it is the
+MDP's optimum (the tests compare it with enumerating every episode of small problems).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+import torch
+from scipy.optimize import linear_sum_assignment
+
+from tamp.grouping.bounds import ArcModel, arc_model
+from tamp.grouping.problem import GroupingProblem
+from tamp.policy.batch import make_batch
+from tamp.policy.stacking_env import StackingEnv
+
+StartLayers = Literal["all", "algorithm1"]
+
+
+@dataclass(frozen=True)
+class Reachable:
+    """The best plan found in the MDP: index groups (bottom to top) and their plan time T."""
+
+    groups: list[list[int]]
+    plan_time_s: float
+
+
+def remaining_bound(model: ArcModel, free: np.ndarray, top: int) -> float:
+    """Least arc cost the free objects (and the open stack's ``top``, -1 for none) can still add:
+    a min-cost matching of their useful arcs (each object at most one successor and one
+    predecessor; W_max ignored)."""
+    cols = np.flatnonzero(free)
+    rows = np.append(cols, top) if top >= 0 else cols
+    if cols.size == 0:
+        return 0.0
+    cost = np.minimum(np.where(model.useful[np.ix_(rows, cols)], model.cost[np.ix_(rows, cols)], 0.0), 0.0)
+    i, j = linear_sum_assignment(cost)
+    return float(cost[i, j].sum())
+
+
+def best_reachable(problem: GroupingProblem, width: int = 64, *, semantic_rule: bool = True, layer_rule: bool = True,
+                   start_layers: StartLayers = "all") -> Reachable:
+    """Beam search of ``width`` over the low-level MDP with the given masks (no early close).
+
+    ``start_layers``: "all" puts every object in one high-level layer (Eq. 17 then lets any free
+    object open a stack: the most a learned high level can allow), "algorithm1" opens from
+    Algorithm 1's lowest free layer (the amrl / capam setting).
+    """
+    if width < 1:
+        raise ValueError(f"width must be >= 1, got {width}")
+    if start_layers not in ("all", "algorithm1"):
+        raise ValueError(f"start_layers must be 'all' or 'algorithm1', got {start_layers!r}")
+    model, m, p = arc_model(problem), problem.m, problem.params
+    batch = make_batch([problem])
+    start = torch.ones_like(batch.layer) if start_layers == "all" else batch.layer
+    env = StackingEnv(batch, start, semantic_rule=semantic_rule, layer_rule=layer_rule)
+    while not env.all_done:
+        rows, actions = torch.nonzero(env.action_mask[:, :m], as_tuple=True)
+        cand = env.select(rows)
+        cand.step(actions)
+        free = cand.free[:, :m].numpy()
+        arcs = (m - free.sum(axis=1)) - cand.n_groups.numpy()
+        partial = model.const + cand.path.numpy() / p.v1 - 2.0 * p.L1 / p.v2 * arcs
+        tops, loads = cand.top.numpy(), cand.load.numpy()
+        score = partial + np.array([remaining_bound(model, free[r], int(tops[r])) for r in range(len(tops))])
+        kept: dict[tuple, int] = {}
+        for r in np.argsort(score, kind="stable"):
+            kept.setdefault((free[r].tobytes(), int(tops[r]), round(float(loads[r]), 9)), int(r))
+            if len(kept) == width:
+                break
+        env = cand.select(torch.tensor(sorted(kept.values(), key=lambda r: score[r])))
+    times = env.plan_time()
+    best = int(torch.argmin(times))
+    return Reachable(env.groups()[best], float(times[best]))
