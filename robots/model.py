@@ -102,6 +102,11 @@ class MobilePanda:
     def arm_q(self) -> np.ndarray:
         return self._positions(self.arm_joints)
 
+    def arm_velocity(self) -> np.ndarray:
+        """The arm's joint velocities (rad/s)."""
+        states = pb.getJointStates(self.body, self.arm_joints, physicsClientId=self.client)
+        return np.array([s[1] for s in states])
+
     def base_pose(self) -> np.ndarray:
         return self._positions(self.base_joints)
 

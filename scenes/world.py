@@ -91,6 +91,7 @@ class World:
         self.scene = scene
         self.layout = validate_sim_scene(scene, source)
         self.time_step = float(time_step)
+        self.physics_steps = 0  # steps simulated so far (a cost counter: snapshots do not restore it)
         self.solver_iterations = int(solver_iterations)
         self.solver_residual = float(solver_residual)
         self.gui = gui
@@ -327,6 +328,7 @@ class World:
             self._hold_stale()
         for _ in range(int(steps)):
             pb.stepSimulation(physicsClientId=self.client)
+        self.physics_steps += int(steps)
         self.time += steps * self.time_step
 
     def command(self, *, base=None, base_velocity=None, arm=None, arm_velocity=None, gripper: float | None = None) -> None:

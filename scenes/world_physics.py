@@ -46,20 +46,107 @@ class RestCheck:
     reasons: tuple[str, ...] = field(default_factory=tuple)
 
 
-def follow(world: World, q: np.ndarray, dq: np.ndarray, dt: float, group: str, hold_arm=None, each=None) -> None:
+def follow(world: World, q: np.ndarray, dq: np.ndarray, dt: float, group: str, hold_arm=None, each=None,
+           cruise: bool = False) -> None:
     """Track a timed trajectory (samples ``q`` / ``dq`` every ``dt``, the first one where the robot
     stands) in physics: one world step per ``world.time_step``, commanding the sample at that
     step's end as a position + velocity target, and the last sample always. ``group`` "base" or
     "arm"; ``hold_arm``: the arm's target while the base moves; ``each(k)``: called after the step
-    that reached sample k (frames, measurements)."""
+    that reached sample k (frames, measurements). ``cruise`` (base only): where the base drives at
+    constant velocity and everything it carries is at rest on it, :func:`glide` instead of stepping."""
     stride = max(1, int(round(world.time_step / dt)))
     last = len(q) - 1
-    for k in (*range(stride, last, stride), last) if last > 0 else ():
+    ks = [*range(stride, last, stride), last] if last > 0 else []
+    steady = cruising(q, dq, dt) if cruise and group == "base" else None
+    i = 0
+    while i < len(ks):
+        if steady is not None and steady[ks[i]] and carried_at_rest(world):
+            j = i
+            while j + 1 < len(ks) and steady[ks[j + 1]]:
+                j += 1
+            glide(world, q, dq, ks[i - 1] if i else 0, ks[i:j + 1], each)
+            world.command(base=q[ks[j]], base_velocity=dq[ks[j]], arm=hold_arm)
+            i = j + 1
+            continue
+        k = ks[i]
         if group == "base":
             world.command(base=q[k], base_velocity=dq[k], arm=hold_arm)
         else:
             world.command(arm=q[k], arm_velocity=dq[k])
         world.step(1)
+        if each is not None:
+            each(k)
+        i += 1
+
+
+CRUISE_ACCELERATION = 1e-3  # m/s^2 and rad/s^2: a base commanded to accelerate less than this cruises
+REST_SPEED = 1e-3  # m/s: a carried object slower than this relative to the held object rests on it
+REST_SPIN = 1e-2  # rad/s, likewise for its rotation and for the arm's joints
+
+
+def cruising(q: np.ndarray, dq: np.ndarray, dt: float) -> np.ndarray:
+    """(N,) True at the samples of a base trajectory where it moves at constant velocity: the
+    acceleration over the sample before and the one after below CRUISE_ACCELERATION on every axis."""
+    acc = np.abs(np.diff(np.asarray(dq, dtype=float), axis=0)) / dt
+    flat = np.all(acc < CRUISE_ACCELERATION, axis=1)
+    out = np.zeros(len(q), dtype=bool)
+    out[1:-1] = flat[:-1] & flat[1:]
+    return out
+
+
+def carried_at_rest(world: World) -> bool:
+    """Whether the arm holds still and every rider rests on the held object (relative speeds
+    below REST_SPEED / REST_SPIN): then a constant-velocity drive changes nothing between them."""
+    g = world.grasp
+    if g is None:
+        return False
+    c = world.client
+    if np.abs(world.robot.arm_velocity()).max() > REST_SPIN:
+        return False
+    held = world.objects[g.object_id].body
+    p0 = np.array(pb.getBasePositionAndOrientation(held, physicsClientId=c)[0])
+    v0, w0 = (np.array(v) for v in pb.getBaseVelocity(held, physicsClientId=c))
+    for rid in g.riders:
+        body = world.objects[rid].body
+        p = np.array(pb.getBasePositionAndOrientation(body, physicsClientId=c)[0])
+        v, w = (np.array(x) for x in pb.getBaseVelocity(body, physicsClientId=c))
+        if np.linalg.norm(v - (v0 + np.cross(w0, p - p0))) > REST_SPEED or np.linalg.norm(w - w0) > REST_SPIN:
+            return False
+    return True
+
+
+def glide(world: World, q: np.ndarray, dq: np.ndarray, start: int, samples: list[int], each=None) -> None:
+    """Advance a cruising base drive over ``samples`` without stepping physics: the base by the
+    trajectory's increments from sample ``start`` (keeping its tracking error), and everything it
+    holds by the same planar rigid motion, with that motion's velocity; the world's clock advances
+    one step per sample. At constant velocity, with nothing moving relative to the base, physics
+    would do the same (a uniformly moving frame; a steady turn's constant centripetal load)."""
+    from robots.kinematics import base_transform, matrix_to_quat, quat_to_matrix
+
+    c, robot = world.client, world.robot
+    b0 = robot.base_pose()
+    t0_inv = np.linalg.inv(base_transform(b0))
+    bodies = [world.objects[o].body for o in world.grasp.held]
+    poses = []
+    for body in bodies:
+        pos, orn = pb.getBasePositionAndOrientation(body, physicsClientId=c)
+        pose = np.eye(4)
+        pose[:3, :3] = quat_to_matrix(orn)
+        pose[:3, 3] = pos
+        poses.append(pose)
+    for k in samples:
+        b = b0 + (q[k] - q[start])
+        v = np.asarray(dq[k], dtype=float)
+        for joint, value, rate in zip(robot.base_joints, b, v, strict=True):
+            pb.resetJointState(robot.body, joint, float(value), float(rate), physicsClientId=c)
+        motion = base_transform(b) @ t0_inv
+        spin = np.array([0.0, 0.0, v[2]])
+        for body, pose in zip(bodies, poses, strict=True):
+            now = motion @ pose
+            pb.resetBasePositionAndOrientation(body, now[:3, 3].tolist(), matrix_to_quat(now[:3, :3]), physicsClientId=c)
+            lin = np.array([v[0], v[1], 0.0]) + np.cross(spin, now[:3, 3] - np.array([b[0], b[1], 0.0]))
+            pb.resetBaseVelocity(body, lin.tolist(), spin.tolist(), physicsClientId=c)
+        world.time += world.time_step
         if each is not None:
             each(k)
 

@@ -3,8 +3,10 @@ the objects' friction and the stack's geometry (the data behind tamp.motion.carr
 
 Each trial builds a world with one stack, holds its bottom object with the grasp constraint beside
 the hand (the arm reaching forward as after a lift), lets the riders settle, then drives the base
-2 m straight ahead in physics along a jerk-limited rest-to-rest profile whose acceleration limit
-is the trial's, settles 0.3 s and measures each rider's displacement relative to the held object
+2 m straight ahead (turning ``--turn`` rad on the way) in physics along a jerk-limited rest-to-rest
+profile whose acceleration limit is the trial's, with the executor's cruise (the constant-velocity
+stretch glides where the stack rests on the held object: scenes.world_physics.follow; ``--no-cruise``
+steps it), settles 0.3 s and measures each rider's displacement relative to the held object
 (the executor's stack-intact measure, tamp.execution.checks). Friction is set on every object
 (PyBullet combines two bodies' friction as their product).
 
@@ -41,6 +43,9 @@ class Trial:
     peak_acceleration: float  # the held object's measured peak horizontal acceleration (m/s^2, 20 ms mean)
     duration_s: float
     max_slip_m: float
+    turn: float = 0.0  # rad the base turned during the drive
+    cruise: bool = True
+    physics_steps: int = 0  # the drive's physics steps (glided ones not counted)
 
 
 def _carry_world(categories, friction: float, time_step: float | None = None, solver_iterations: int | None = None,
@@ -88,7 +93,8 @@ def _rel(world, bottom, riders):
 
 
 def run_trial(name: str, categories, friction: float, acceleration: float, time_step: float | None = None,
-              solver_iterations: int | None = None, solver_residual: float | None = None) -> Trial:
+              solver_iterations: int | None = None, solver_residual: float | None = None, *, turn: float = 0.0,
+              cruise: bool = True) -> Trial:
     """One carry (see the module docstring)."""
     from robots.config import base_limits
     from scenes.world_physics import follow
@@ -100,7 +106,7 @@ def run_trial(name: str, categories, friction: float, acceleration: float, time_
         before = _rel(world, bottom, riders)
         start = world.robot.base_pose()
         limits = scaled_base_limits(base_limits(), acceleration)
-        traj = time_stop_at_waypoints(np.array([start, start + np.array([DRIVE_M, 0.0, 0.0])]), limits)
+        traj = time_stop_at_waypoints(np.array([start, start + np.array([DRIVE_M, 0.0, turn])]), limits)
         arm = world.robot.arm_q()
         xy = []
 
@@ -108,7 +114,9 @@ def run_trial(name: str, categories, friction: float, acceleration: float, time_
             if k % 10 == 0:
                 xy.append(world.object_pose(bottom)[:2, 3])
 
-        follow(world, traj.q, traj.dq, traj.dt, "base", hold_arm=arm, each=sample)
+        stepped = world.physics_steps
+        follow(world, traj.q, traj.dq, traj.dt, "base", hold_arm=arm, each=sample, cruise=cruise)
+        stepped = world.physics_steps - stepped
         world.command(base=traj.q[-1], arm=arm)
         world.step(int(SETTLE_S / world.time_step))
         after = _rel(world, bottom, riders)
@@ -117,7 +125,7 @@ def run_trial(name: str, categories, friction: float, acceleration: float, time_
         v = np.diff(p, axis=0) / 0.01
         a = np.linalg.norm(np.diff(v, axis=0) / 0.01, axis=1)
         peak = float(np.convolve(a, np.ones(2) / 2, mode="valid").max()) if len(a) > 2 else 0.0
-        return Trial(name, friction, acceleration, peak, traj.duration, slip)
+        return Trial(name, friction, acceleration, peak, traj.duration, slip, turn, cruise, stepped)
     finally:
         world.close()
 
@@ -136,22 +144,27 @@ def main(argv=None) -> int:
                     help="physics solver iterations per step (default: the world's, scenes.world.SOLVER_ITERATIONS)")
     ap.add_argument("--solver-residual", type=float,
                     help="the residual at which the solver stops iterating (default: the world's, scenes.world.SOLVER_RESIDUAL)")
+    ap.add_argument("--turn", type=float, default=0.0, help="rad the base turns during the drive (default 0)")
+    ap.add_argument("--no-cruise", action="store_true", help="step the constant-velocity stretch in physics too")
     ap.add_argument("--json", help="write every trial here")
     args = ap.parse_args(argv)
     bad = [s for s in args.stacks if s not in STACKS]
     if bad or any(not 0 < f <= 2 for f in args.frictions) or any(a <= 0 for a in args.accelerations) \
             or (args.time_step is not None and not 0 < args.time_step <= 0.01) \
             or (args.solver_iterations is not None and not 1 <= args.solver_iterations <= 1000) \
-            or (args.solver_residual is not None and not 0 < args.solver_residual <= 1):
+            or (args.solver_residual is not None and not 0 < args.solver_residual <= 1) or abs(args.turn) > 2 * np.pi:
         print(f"error: stacks must be among {list(STACKS)}, frictions in (0, 2], accelerations > 0, "
-              "--time-step in (0, 0.01] s, --solver-iterations in 1-1000, --solver-residual in (0, 1]", file=sys.stderr)
+              "--time-step in (0, 0.01] s, --solver-iterations in 1-1000, --solver-residual in (0, 1], |--turn| <= 2 pi",
+              file=sys.stderr)
         return 2
     jobs = [(s, f, a) for s in args.stacks for f in args.frictions for a in sorted(args.accelerations)]
-    trials = [run_trial(s, STACKS[s], f, a, args.time_step, args.solver_iterations, args.solver_residual)
+    trials = [run_trial(s, STACKS[s], f, a, args.time_step, args.solver_iterations, args.solver_residual,
+                        turn=args.turn, cruise=not args.no_cruise)
               for s, f, a in tqdm(jobs, file=sys.stderr, desc="carries")]
-    print(f"{'stack':42s} {'mu':>4s} {'a lim':>6s} {'a peak':>7s} {'slip mm':>8s}")
+    print(f"{'stack':42s} {'mu':>4s} {'a lim':>6s} {'a peak':>7s} {'slip mm':>8s} {'steps':>6s}")
     for t in trials:
-        print(f"{t.stack:42s} {t.friction:4.2f} {t.acceleration:6.2f} {t.peak_acceleration:7.2f} {t.max_slip_m * 1000:8.2f}")
+        print(f"{t.stack:42s} {t.friction:4.2f} {t.acceleration:6.2f} {t.peak_acceleration:7.2f} {t.max_slip_m * 1000:8.2f}"
+              f" {t.physics_steps:6d}")
     print(f"\nper stack and friction (slip threshold {SLIP_TOL * 1000:.0f} mm; mu_eff = mu^2, PyBullet's product):")
     for s in args.stacks:
         for f in args.frictions:

@@ -3,7 +3,8 @@
 Motions are already planned and timed (tamp.skills); here they are replayed: free-space motions
 kinematically (the robot is set sample by sample only where a GIF frame is due, then at the goal),
 motions carrying friction-held riders in physics at the world's 500 Hz step, tracking every
-second 1 ms sample (scenes.world_physics.follow), so their executed time is the trajectory's duration; a drive with arm
+second 1 ms sample (scenes.world_physics.follow; a drive's constant-velocity stretch glides where
+the stack rests on the hand), so their executed time is the trajectory's duration; a drive with arm
 motions during it (:class:`tamp.skills.command.Together`) kinematically, recorded and exported
 in planned order (a tuck, the drive alongside it from its start, the motion after the drive
 alongside the drive from its offset). Closing the fingers,
@@ -160,7 +161,8 @@ class StepRunner:
                 if self.gif is not None and self.gif.due(self.clock + k * tr.dt):
                     self.gif.capture(w, self.clock + k * tr.dt)
 
-            follow(w, tr.q, tr.dq, tr.dt, group, hold_arm=w.robot.arm_q() if group == "base" else None, each=frame)
+            follow(w, tr.q, tr.dq, tr.dt, group, hold_arm=w.robot.arm_q() if group == "base" else None, each=frame,
+                   cruise=group == "base")
             w.command(**{group: tr.q[-1]})
         else:
             if self.gif is not None:
