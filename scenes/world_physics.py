@@ -2,8 +2,9 @@
 gripper to contact.
 
 Contact matters during grasp, place, settle and carry, so those run in physics at the world's
-500 Hz step with 100 solver iterations (:func:`follow` tracks a 1 kHz trajectory there); free
-motions can be replayed kinematically. Picking, placing and driving are skills (tamp.skills),
+500 Hz step with 100 solver iterations (:func:`follow` tracks a 1 kHz trajectory there, gliding
+(:func:`glide`) where a drive cruises with its stack at rest on the hand); free motions can be
+replayed kinematically. Picking, placing and driving are skills (tamp.skills),
 planned whole before they move.
 """
 
