@@ -34,8 +34,12 @@ def test_full_run_succeeds_with_every_object_in_its_slot(run):
     rests = [c for a in report.actions for c in a.checks if c.kind == "rest"]
     assert len(rests) >= 2 + 3 + 1 and all(c.ok for c in rests)  # two stack places, the stack, the towel
     # arm motions with riders on board are timed within the stack's friction limit, the others not
+    # (the hand backing away after a release runs in physics too, with nothing held)
     rider_arm = [s for a in report.actions if a.kind in ("grasp_stack", "place") and len(a.objects) > 1
-                 for s in a.steps if s.mode == "physics" and s.kind in ("retreat", "transfer", "approach")]
+                 for s in a.steps if s.mode == "physics" and s.kind in ("retreat", "transfer", "approach")
+                 and not s.label.startswith("retreat from")]
+    released = [s for a in report.actions for s in a.steps if s.label.startswith("retreat from")]
+    assert released and all(s.mode == "physics" and "riders' demand" not in s.fallback for s in released)
     assert rider_arm and all("riders' demand" in s.fallback for s in rider_arm)
     assert not any("riders' demand" in s.fallback for a in report.actions if a.kind == "stack" for s in a.steps)
 
