@@ -121,35 +121,35 @@ def glide(world: World, q: np.ndarray, dq: np.ndarray, start: int, samples: list
     trajectory's increments from sample ``start`` (keeping its tracking error), and everything it
     holds by the same planar rigid motion, with that motion's velocity; the world's clock advances
     one step per sample. At constant velocity, with nothing moving relative to the base, physics
-    would do the same (a uniformly moving frame; a steady turn's constant centripetal load)."""
+    would do the same (a uniformly moving frame; a steady turn's constant centripetal load).
+    ``each(k)``: called at every sample, the state set there; without it only the last is set."""
     from robots.kinematics import base_transform, matrix_to_quat, quat_to_matrix
 
     c, robot = world.client, world.robot
     b0 = robot.base_pose()
-    t0_inv = np.linalg.inv(base_transform(b0))
-    bodies = [world.objects[o].body for o in world.grasp.held]
-    poses = []
+    to_base = np.linalg.inv(base_transform(b0))
+    bodies, in_base = [world.objects[o].body for o in world.grasp.held], []
     for body in bodies:
         pos, orn = pb.getBasePositionAndOrientation(body, physicsClientId=c)
         pose = np.eye(4)
-        pose[:3, :3] = quat_to_matrix(orn)
-        pose[:3, 3] = pos
-        poses.append(pose)
-    for k in samples:
+        pose[:3, :3], pose[:3, 3] = quat_to_matrix(orn), pos
+        in_base.append(to_base @ pose)
+    for k in samples if each is not None else samples[-1:]:
         b = b0 + (q[k] - q[start])
-        v = np.asarray(dq[k], dtype=float)
-        for joint, value, rate in zip(robot.base_joints, b, v, strict=True):
-            pb.resetJointState(robot.body, joint, float(value), float(rate), physicsClientId=c)
-        motion = base_transform(b) @ t0_inv
-        spin = np.array([0.0, 0.0, v[2]])
-        for body, pose in zip(bodies, poses, strict=True):
-            now = motion @ pose
+        vx, vy, w = (float(v) for v in dq[k])
+        for joint, value, rate in zip(robot.base_joints, b, (vx, vy, w), strict=True):
+            pb.resetJointState(robot.body, joint, float(value), rate, physicsClientId=c)
+        frame = base_transform(b)
+        for body, rel in zip(bodies, in_base, strict=True):
+            now = frame @ rel
+            rx, ry = now[0, 3] - b[0], now[1, 3] - b[1]
             pb.resetBasePositionAndOrientation(body, now[:3, 3].tolist(), matrix_to_quat(now[:3, :3]), physicsClientId=c)
-            lin = np.array([v[0], v[1], 0.0]) + np.cross(spin, now[:3, 3] - np.array([b[0], b[1], 0.0]))
-            pb.resetBaseVelocity(body, lin.tolist(), spin.tolist(), physicsClientId=c)
-        world.time += world.time_step
+            pb.resetBaseVelocity(body, [vx - w * ry, vy + w * rx, 0.0], [0.0, 0.0, w], physicsClientId=c)
         if each is not None:
+            world.time += world.time_step
             each(k)
+    if each is None:
+        world.time += len(samples) * world.time_step
 
 
 def settle(world: World, seconds: float = SETTLE_SECONDS) -> None:

@@ -161,8 +161,8 @@ class StepRunner:
                 if self.gif is not None and self.gif.due(self.clock + k * tr.dt):
                     self.gif.capture(w, self.clock + k * tr.dt)
 
-            follow(w, tr.q, tr.dq, tr.dt, group, hold_arm=w.robot.arm_q() if group == "base" else None, each=frame,
-                   cruise=group == "base")
+            follow(w, tr.q, tr.dq, tr.dt, group, hold_arm=w.robot.arm_q() if group == "base" else None,
+                   each=frame if self.gif is not None else None, cruise=group == "base")
             w.command(**{group: tr.q[-1]})
         else:
             if self.gif is not None:
