@@ -24,7 +24,7 @@ from tqdm import tqdm
 from tamp.atomic_write import write_json_atomic
 from tamp.grouping import solve_problem
 from tamp.policy.reachable import best_reachable
-from tamp.policy.scene_pool import problems_for
+from tamp.policy.scene_pool import parse_settings, problems_for
 
 MDPS = {
     "hrl MDP (Eq. 18 + 19, one high-level layer)": dict(semantic_rule=True, layer_rule=True, start_layers="all"),
@@ -43,12 +43,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("-o", "--out", help="JSON file for per-scene times and the summary")
     args = parser.parse_args(argv)
     try:
-        settings = [tuple(int(v) for v in s.split("x")) for s in args.settings]
-    except ValueError:
-        print(f"error: --settings {args.settings}: expected n x H like 50x8", file=sys.stderr)
+        settings = parse_settings(args.settings)
+    except ValueError as exc:
+        print(f"error: --settings: {exc}", file=sys.stderr)
         return 2
-    if args.scenes < 1 or args.width < 1 or any(len(s) != 2 or s[0] < s[1] or not 1 <= s[1] <= 8 for s in settings):
-        print("error: need --scenes >= 1, --width >= 1 and settings n x H with 1 <= H <= 8 and n >= H", file=sys.stderr)
+    if args.scenes < 1 or args.width < 1:
+        print("error: need --scenes >= 1, --width >= 1", file=sys.stderr)
         return 2
     import torch
 

@@ -11,6 +11,21 @@ from tamp.grouping.problem import GroupingProblem
 from tamp.relations import get_relations
 
 
+def parse_settings(texts: Sequence[str]) -> list[tuple[int, int]]:
+    """``["50x8", ...]`` as (n, H) pairs; ValueError naming the first that is not n x H with
+    1 <= H <= 8 and n >= H."""
+    out = []
+    for text in texts:
+        try:
+            n, h = (int(v) for v in text.lower().split("x"))
+        except ValueError:
+            raise ValueError(f"{text!r} is not n x H like 50x8") from None
+        if not 1 <= h <= 8 or n < h:
+            raise ValueError(f"{text!r}: need 1 <= H <= 8 and n >= H")
+        out.append((n, h))
+    return out
+
+
 def problems_for(
     split: str, n: int, height: int, count: int, start: int = 0, chain_fraction: float = DEFAULT_CHAIN_FRACTION
 ) -> list[GroupingProblem]:
