@@ -10,11 +10,13 @@ planned whole before they move.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 import pybullet as pb
 
+from robots.kinematics import base_transform, matrix_to_pose, pose_to_matrix
 from scenes.world import World
 
 SETTLE_SECONDS = 0.5
@@ -47,27 +49,29 @@ class RestCheck:
     reasons: tuple[str, ...] = field(default_factory=tuple)
 
 
-def follow(world: World, q: np.ndarray, dq: np.ndarray, dt: float, group: str, hold_arm=None, each=None,
-           cruise: bool = False) -> None:
+def follow(world: World, q: np.ndarray, dq: np.ndarray, dt: float, group: str, hold_arm: np.ndarray | None = None,
+           each: Callable[[int], None] | None = None, cruise: bool = False) -> None:
     """Track a timed trajectory (samples ``q`` / ``dq`` every ``dt``, the first one where the robot
     stands) in physics: one world step per ``world.time_step``, commanding the sample at that
     step's end as a position + velocity target, and the last sample always. ``group`` "base" or
     "arm"; ``hold_arm``: the arm's target while the base moves; ``each(k)``: called after the step
     that reached sample k (frames, measurements). ``cruise`` (base only): where the base drives at
-    constant velocity and everything it carries is at rest on it, :func:`glide` instead of stepping."""
+    constant velocity, everything it carries is at rest on it and nothing else moves,
+    :func:`glide` instead of stepping."""
     stride = max(1, int(round(world.time_step / dt)))
     last = len(q) - 1
     ks = [*range(stride, last, stride), last] if last > 0 else []
     steady = cruising(q, dq, dt) if cruise and group == "base" else None
     i = 0
     while i < len(ks):
-        if steady is not None and steady[ks[i]] and carried_at_rest(world):
+        # the glide runs from the last stepped sample on, so the one before this must cruise too
+        if steady is not None and steady[ks[i]] and steady[ks[i] - 1] and carried_at_rest(world) \
+                and others_at_rest(world):
             j = i
             while j + 1 < len(ks) and steady[ks[j + 1]]:
                 j += 1
             glide(world, q, dq, ks[i - 1] if i else 0, ks[i:j + 1], each)
-            world.command(base=q[ks[j]], base_velocity=dq[ks[j]], arm=hold_arm)
-            i = j + 1
+            i = j + 1  # the last sample never cruises: the next one is stepped, commanded as usual
             continue
         k = ks[i]
         if group == "base":
@@ -116,24 +120,36 @@ def carried_at_rest(world: World) -> bool:
     return True
 
 
-def glide(world: World, q: np.ndarray, dq: np.ndarray, start: int, samples: list[int], each=None) -> None:
+def others_at_rest(world: World) -> bool:
+    """Whether every object not held moves slower than REST_SPEED (a glide would freeze it)."""
+    held = set(world.grasp.held) if world.grasp is not None else set()
+    for oid, ob in world.objects.items():
+        if oid not in held:
+            v, w = pb.getBaseVelocity(ob.body, physicsClientId=world.client)
+            if np.linalg.norm(v) > REST_SPEED or np.linalg.norm(w) > REST_SPIN:
+                return False
+    return True
+
+
+def glide(world: World, q: np.ndarray, dq: np.ndarray, start: int, samples: list[int],
+          each: Callable[[int], None] | None = None) -> None:
     """Advance a cruising base drive over ``samples`` without stepping physics: the base by the
     trajectory's increments from sample ``start`` (keeping its tracking error), and everything it
     holds by the same planar rigid motion, with that motion's velocity; the world's clock advances
     one step per sample. At constant velocity, with nothing moving relative to the base, physics
     would do the same (a uniformly moving frame; a steady turn's constant centripetal load).
-    ``each(k)``: called at every sample, the state set there; without it only the last is set."""
-    from robots.kinematics import base_transform, matrix_to_quat, quat_to_matrix
-
+    The arm holds still relative to the base (its joint velocities set to zero, as
+    :func:`carried_at_rest` found them within REST_SPIN). ``each(k)``: called at every sample,
+    the state set there; without it only the last is set."""
+    if world.grasp is None:
+        raise ValueError("glide(): nothing is held")
     c, robot = world.client, world.robot
     b0 = robot.base_pose()
     to_base = np.linalg.inv(base_transform(b0))
-    bodies, in_base = [world.objects[o].body for o in world.grasp.held], []
-    for body in bodies:
-        pos, orn = pb.getBasePositionAndOrientation(body, physicsClientId=c)
-        pose = np.eye(4)
-        pose[:3, :3], pose[:3, 3] = quat_to_matrix(orn), pos
-        in_base.append(to_base @ pose)
+    bodies = [world.objects[o].body for o in world.grasp.held]
+    in_base = [to_base @ pose_to_matrix(*pb.getBasePositionAndOrientation(b, physicsClientId=c)) for b in bodies]
+    for joint, angle in zip(robot.arm_joints, robot.arm_q(), strict=True):
+        pb.resetJointState(robot.body, joint, float(angle), 0.0, physicsClientId=c)
     for k in samples if each is not None else samples[-1:]:
         b = b0 + (q[k] - q[start])
         vx, vy, w = (float(v) for v in dq[k])
@@ -143,7 +159,7 @@ def glide(world: World, q: np.ndarray, dq: np.ndarray, start: int, samples: list
         for body, rel in zip(bodies, in_base, strict=True):
             now = frame @ rel
             rx, ry = now[0, 3] - b[0], now[1, 3] - b[1]
-            pb.resetBasePositionAndOrientation(body, now[:3, 3].tolist(), matrix_to_quat(now[:3, :3]), physicsClientId=c)
+            pb.resetBasePositionAndOrientation(body, *matrix_to_pose(now), physicsClientId=c)
             pb.resetBaseVelocity(body, [vx - w * ry, vy + w * rx, 0.0], [0.0, 0.0, w], physicsClientId=c)
         if each is not None:
             world.time += world.time_step

@@ -77,9 +77,11 @@ def main(argv: list[str] | None = None) -> int:
         summary = {}
         for r in rows:
             gap = np.array(times[r])[ok] / opt[ok] - 1
-            summary[r] = {"gap": float(gap.mean()), "within_3pc": int((gap <= 0.03).sum()), "scenes": int(ok.sum())}
+            mean = float(gap.mean()) if gap.size else None  # no scene proven optimal: no gap
+            summary[r] = {"gap": mean, "within_3pc": int((gap <= 0.03).sum()), "scenes": int(ok.sum())}
             beam = f"{np.mean(beam_s[r]):.2f}" if r in MDPS else "-"
-            print(f"| {n}x{h} | {r} | {gap.mean():+.2%} | {int((gap <= 0.03).sum())}/{int(ok.sum())} | {beam} |", flush=True)
+            shown = "-" if mean is None else f"{mean:+.2%}"
+            print(f"| {n}x{h} | {r} | {shown} | {int((gap <= 0.03).sum())}/{int(ok.sum())} | {beam} |", flush=True)
         out["settings"][f"{n}x{h}"] = {"times": times, "proven": proven, "summary": summary}
     bar.close()
     if args.out:

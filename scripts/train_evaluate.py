@@ -27,7 +27,7 @@ from tamp.errors import TampInputError
 from tamp.grouping import solve_problem
 from tamp.policy.batch import make_batch
 from tamp.policy.learned_method import policy_for
-from tamp.policy.scene_pool import problems_for
+from tamp.policy.scene_pool import parse_settings, problems_for
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -59,11 +59,11 @@ def main(argv: list[str] | None = None) -> int:
     report = {"command": " ".join(sys.argv), "settings": {}}
     try:
         fraction = chain_fraction_of(args)
-    except TampInputError as exc:
+        settings = parse_settings(args.settings)
+    except (TampInputError, ValueError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
-    for setting in args.settings:
-        n, h = (int(v) for v in setting.lower().split("x"))
+    for setting, (n, h) in zip(args.settings, settings, strict=True):
         problems = problems_for(args.split, n, h, args.count, chain_fraction=fraction)
         rows: dict[str, dict[str, list[float]]] = {m: {"T": [], "N_g": [], "decision_s": []} for m in labels}
         for method in labels:

@@ -208,7 +208,8 @@ class ActionExecutor:
 
     def place(self, cmd: Command, tuck_home: bool = True) -> list[CheckRecord]:
         """The rest of the transport's place command: transfer (unless it ran during the carry),
-        lower, release, settle, retreat, and (``tuck_home``) home; without it the arm stays out
+        lower, release, retreat while the stack settles (and the rest of the settling), and
+        (``tuck_home``) home; without it the arm stays out
         for the drive back to tuck on its way."""
         return self._put_down(cmd, (MAIN, HOME) if tuck_home else MAIN)
 

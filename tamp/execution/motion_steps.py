@@ -8,7 +8,7 @@ the stack rests on the hand), so their executed time is the trajectory's duratio
 motions during it (:class:`tamp.skills.command.Together`) kinematically, recorded and exported
 in planned order (a tuck, the drive alongside it from its start, the motion after the drive
 alongside the drive from its offset). Closing the fingers,
-the release and settling always run in physics. Every step is recorded
+the release, the retreat after it and settling always run in physics. Every step is recorded
 (:class:`tamp.execution.report.StepRecord`) and every motion kept for export
 (:mod:`tamp.motion.export` events).
 """

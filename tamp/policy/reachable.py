@@ -35,6 +35,15 @@ class Reachable:
     plan_time_s: float
 
 
+def partial_time(env: StackingEnv, problem: GroupingProblem, model: ArcModel) -> np.ndarray:
+    """(B,) the arc form's T of each episode's plan so far (tamp.grouping.bounds): the constant
+    plus the cost of every stacking arc made; a finished episode's equals its plan time."""
+    p = problem.params
+    arcs = (problem.m - env.free[:, :problem.m].numpy().sum(axis=1)) - env.n_groups.numpy()
+    per_arc = -2.0 * p.L1 / p.v2 + (p.C1 if problem.time_form == "eq20" else 0.0)
+    return model.const + env.path.numpy() / p.v1 + per_arc * arcs
+
+
 def remaining_bound(model: ArcModel, free: np.ndarray, top: int) -> float:
     """Least arc cost the free objects (and the open stack's ``top``, -1 for none) can still add:
     a min-cost matching of their useful arcs (each object at most one successor and one
@@ -60,7 +69,7 @@ def best_reachable(problem: GroupingProblem, width: int = 64, *, semantic_rule: 
         raise ValueError(f"width must be >= 1, got {width}")
     if start_layers not in ("all", "algorithm1"):
         raise ValueError(f"start_layers must be 'all' or 'algorithm1', got {start_layers!r}")
-    model, m, p = arc_model(problem), problem.m, problem.params
+    model, m = arc_model(problem), problem.m
     batch = make_batch([problem])
     start = torch.ones_like(batch.layer) if start_layers == "all" else batch.layer
     env = StackingEnv(batch, start, semantic_rule=semantic_rule, layer_rule=layer_rule)
@@ -69,13 +78,14 @@ def best_reachable(problem: GroupingProblem, width: int = 64, *, semantic_rule: 
         cand = env.select(rows)
         cand.step(actions)
         free = cand.free[:, :m].numpy()
-        arcs = (m - free.sum(axis=1)) - cand.n_groups.numpy()
-        partial = model.const + cand.path.numpy() / p.v1 - 2.0 * p.L1 / p.v2 * arcs
+        partial = partial_time(cand, problem, model)
         tops, loads = cand.top.numpy(), cand.load.numpy()
         score = partial + np.array([remaining_bound(model, free[r], int(tops[r])) for r in range(len(tops))])
         kept: dict[tuple, int] = {}
         for r in np.argsort(score, kind="stable"):
-            kept.setdefault((free[r].tobytes(), int(tops[r]), round(float(loads[r]), 9)), int(r))
+            # a closed stack's load no longer matters: only an open one's limits what may follow
+            load = round(float(loads[r]), 9) if tops[r] >= 0 else 0.0
+            kept.setdefault((free[r].tobytes(), int(tops[r]), load), int(r))
             if len(kept) == width:
                 break
         env = cand.select(torch.tensor(sorted(kept.values(), key=lambda r: score[r])))

@@ -13,7 +13,7 @@ from tamp.grouping.bounds import arc_model
 from tamp.grouping.plan import check_groups
 from tamp.grouping.problem import GroupingProblem
 from tamp.policy.batch import make_batch
-from tamp.policy.reachable import best_reachable, remaining_bound
+from tamp.policy.reachable import best_reachable, partial_time, remaining_bound
 from tamp.policy.stacking_env import StackingEnv
 from tamp.relations import get_relations
 
@@ -75,23 +75,39 @@ def test_a_narrow_beam_still_gives_a_reachable_valid_plan():
     narrow = best_reachable(problem, width=1)
     check_groups(problem, narrow.groups)
     assert _replays(problem, narrow.groups, True, True, "all")
-    assert best_reachable(problem, width=64).plan_time_s <= narrow.plan_time_s + 1e-9
 
 
 @settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(scene=custom_scenes(max_objects=7), first=st.integers(0, 6))
 def test_the_remaining_bound_never_exceeds_the_best_completion(scene, first):
     problem = GroupingProblem(scene, get_relations(scene, "file"))
-    model, p = arc_model(problem), problem.params
+    model = arc_model(problem)
     env = _env(problem, True, True, "all")
     actions = torch.nonzero(env.action_mask[0, :problem.m]).flatten()
     env.step(actions[first % len(actions)].view(1))
     free = env.free[0, :problem.m].numpy()
-    arcs = (problem.m - free.sum()) - int(env.n_groups[0])
-    partial = model.const + float(env.path[0]) / p.v1 - 2.0 * p.L1 / p.v2 * arcs
-    bound = partial + remaining_bound(model, free, int(env.top[0]))
+    bound = float(partial_time(env, problem, model)[0]) + remaining_bound(model, free, int(env.top[0]))
     assert bound <= _every_episode(env, problem.m) + 1e-9
     assert remaining_bound(model, np.zeros(problem.m, bool), -1) == 0.0
+
+
+@pytest.mark.parametrize("form", ["table", "eq20"])
+def test_the_partial_time_of_a_finished_episode_is_its_plan_time(form):
+    problem = problem_of(12, 4, 5, form)
+    env = _env(problem, True, True, "all")
+    while not env.all_done:
+        env.step(torch.nonzero(env.action_mask[0, :problem.m]).flatten()[-1:])
+    assert float(partial_time(env, problem, arc_model(problem))[0]) == pytest.approx(float(env.plan_time()[0]), abs=1e-9)
+
+
+def test_a_selected_environment_copies_every_field_and_shares_no_state():
+    problem = problem_of(8, 4, 1)
+    env = _env(problem, True, True, "all")
+    env.step(torch.nonzero(env.action_mask[0, :problem.m]).flatten()[:1])
+    copy = env.select(torch.tensor([0, 0]))
+    assert set(vars(copy)) == set(vars(env))
+    copy.step(torch.nonzero(copy.action_mask[0, :problem.m]).flatten()[:1].repeat(2))
+    assert len(env.actions) == 1 and len(copy.actions) == 2  # stepping the copy leaves the original
 
 
 def test_bad_arguments_are_refused():

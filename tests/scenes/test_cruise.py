@@ -2,11 +2,20 @@
 
 import numpy as np
 import pybullet as pb
+import pytest
 
 from robots.config import base_limits
 from scenes.layout_sim import scene_from_categories
 from scenes.world import World
-from scenes.world_physics import REST_SPEED, carried_at_rest, cruising, settle
+from scenes.world_physics import (
+    REST_SPEED,
+    REST_SPIN,
+    carried_at_rest,
+    cruising,
+    glide,
+    others_at_rest,
+    settle,
+)
 from tamp.motion.timing import time_stop_at_waypoints
 
 
@@ -37,11 +46,53 @@ def test_a_stack_rests_on_the_hand_until_a_rider_moves_on_it():
         body = world.objects["cup_0"].body
         pb.resetBaseVelocity(body, [3 * REST_SPEED, 0.0, 0.0], [0.0, 0.0, 0.0], physicsClientId=world.client)
         assert not carried_at_rest(world)
+        pb.resetBaseVelocity(body, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0], physicsClientId=world.client)
+        assert carried_at_rest(world)
+        joint = world.robot.arm_joints[3]
+        pb.resetJointState(world.robot.body, joint, float(world.robot.arm_q()[3]), 3 * REST_SPIN,
+                           physicsClientId=world.client)
+        assert not carried_at_rest(world)  # the arm still swings
+
+
+def test_a_glide_waits_while_anything_else_moves():
+    scene = scene_from_categories(["plate", "cup", "bowl"], 0, "others")
+    with World(scene) as world:
+        settle(world, 0.3)
+        world.attach("plate_0", riders=["cup_0"])
+        assert others_at_rest(world)
+        pb.resetBaseVelocity(world.objects["bowl_0"].body, [0.0, 3 * REST_SPEED, 0.0], [0.0, 0.0, 0.0],
+                             physicsClientId=world.client)
+        assert not others_at_rest(world)
+        pb.resetBaseVelocity(world.objects["cup_0"].body, [0.0, 3 * REST_SPEED, 0.0], [0.0, 0.0, 0.0],
+                             physicsClientId=world.client)
+        pb.resetBaseVelocity(world.objects["bowl_0"].body, [0.0, 0.0, 0.0], [0.0, 0.0, 0.0],
+                             physicsClientId=world.client)
+        assert others_at_rest(world)  # a held rider is not one of the others
+
+
+def test_a_glide_gives_what_it_carries_the_velocity_of_its_motion():
+    scene = scene_from_categories(["plate", "cup"], 0, "velocity")
+    traj = time_stop_at_waypoints(np.array([[0.0, 0.0, 0.0], [2.0, 0.5, 1.0]]), base_limits())
+    steady = np.flatnonzero(cruising(traj.q, traj.dq, traj.dt))
+    with World(scene) as world:
+        settle(world, 0.3)
+        world.attach("plate_0", riders=["cup_0"])
+        seen = []
+
+        def look(k: int) -> None:
+            body = world.objects["cup_0"].body
+            com = pb.getBasePositionAndOrientation(body, physicsClientId=world.client)[0]  # where the velocity is
+            seen.append((np.array(com), np.array(pb.getBaseVelocity(body, physicsClientId=world.client)[0])))
+
+        glide(world, traj.q, traj.dq, int(steady[0]), steady[1:40].tolist(), look)
+        positions = np.array([p for p, _ in seen])
+        velocities = np.array([v for _, v in seen])
+        finite = np.diff(positions, axis=0) / traj.dt
+        np.testing.assert_allclose(finite, 0.5 * (velocities[1:] + velocities[:-1]), atol=1e-4)
+        assert np.linalg.norm(velocities[-1][:2]) > 0.5  # it moves with the base
 
 
 def test_a_glide_ends_where_it_would_had_every_sample_been_set():
-    from scenes.world_physics import glide
-
     scene = scene_from_categories(["plate", "cup"], 0, "glide")
     traj = time_stop_at_waypoints(np.array([[0.0, 0.0, 0.0], [2.0, 0.5, 1.0]]), base_limits())
     steady = np.flatnonzero(cruising(traj.q, traj.dq, traj.dt))
@@ -60,7 +111,7 @@ def test_a_glide_ends_where_it_would_had_every_sample_been_set():
         for a, b in zip(*ends, strict=True):
             np.testing.assert_allclose(a, b, atol=1e-9)
         base, plate, cup, elapsed = ends[0]
-        assert elapsed == len(samples) * world.time_step
+        assert elapsed == pytest.approx(len(samples) * world.time_step, abs=1e-12)
         moved = traj.q[samples[-1]] - traj.q[steady[0]]
         world.restore(snap)  # the base moved by the trajectory's increment, the stack with it rigidly
         np.testing.assert_allclose(base - world.robot.base_pose(), moved, atol=1e-9)

@@ -67,6 +67,8 @@ def test_a_cruise_glides_most_of_a_turning_carry_and_slips_as_stepping_it_does(l
     the stack rests on the held object) gives the 6-high chain's slip and the held object's peak
     acceleration of stepping every step in physics, on a drive that turns half a circle as the
     carries to the cabinet do, in well under the physics steps."""
+    import math
+
     import numpy as np
 
     script = load_script("carry_slip")
@@ -75,6 +77,6 @@ def test_a_cruise_glides_most_of_a_turning_carry_and_slips_as_stepping_it_does(l
     stepped = script.run_trial("6-high chain", chain, 0.5, 1.75, turn=np.pi, cruise=False)
     assert glided.duration_s == stepped.duration_s
     assert glided.physics_steps < 0.6 * stepped.physics_steps
-    assert stepped.physics_steps == round(stepped.duration_s / 0.002)  # every step simulated without cruise
+    assert stepped.physics_steps == math.ceil(round(stepped.duration_s / 0.001) / 2)  # every step without cruise
     assert abs(glided.max_slip_m - stepped.max_slip_m) < 0.0003
     assert abs(glided.peak_acceleration - stepped.peak_acceleration) < 0.05 * stepped.peak_acceleration

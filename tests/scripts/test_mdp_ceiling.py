@@ -1,5 +1,5 @@
-"""scripts/mdp_ceiling.py: the beam's plans in the paper's MDP are no better than the optimum and
-no worse than the trained policy's greedy plan, and bad settings are refused."""
+"""scripts/mdp_ceiling.py: no plan it reports beats the optimum, its gaps are written per
+setting, and bad settings are refused."""
 
 import json
 

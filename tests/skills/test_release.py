@@ -30,6 +30,7 @@ def test_a_place_retreats_in_physics_and_settles_only_what_is_left():
         assert isinstance(got, Command), got
         runner = StepRunner(world)
         runner.execute(got)
+        runner.take_steps()  # the pick's
         target = place_on_object(world.object_pose("saucer_0"), world.rest_height("saucer", "cup"))
         cmd = place(world, mp, target, "saucer_0", "table", open_width=got.grasp.width, yaws=[0.0, np.pi / 2])
         assert isinstance(cmd, Command), cmd
@@ -44,5 +45,5 @@ def test_a_place_retreats_in_physics_and_settles_only_what_is_left():
         placed = runner.released["cup_0"]
         check = check_rest(world, "cup_0", "saucer_0", placed=placed)
         assert check.ok, check.reasons
-        kinds = [s.kind for s in runner.take_steps()]
-        assert kinds.index("retreat") > kinds.index("gripper")  # the release, then the retreat
+        labels = [s.label for s in runner.take_steps()]
+        assert labels.index("retreat from cup_0") == labels.index("release cup_0") + 1
