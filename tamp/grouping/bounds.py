@@ -86,11 +86,19 @@ def group_count_bound(problem: GroupingProblem, model: ArcModel | None = None) -
     return max(group_count_bound_parts(problem, model).values())
 
 
-def _relaxed_arc_cost(model: ArcModel, penalty: float) -> float:
-    """min over matchings of useful arcs of sum (cost + penalty); 0 for the empty matching."""
-    c = np.where(model.useful, np.minimum(model.cost + penalty, 0.0), 0.0)
-    rows, cols = linear_sum_assignment(c)
-    return float(c[rows, cols].sum())
+def relaxed_arc_cost(model: ArcModel, penalty: float = 0.0, rows: np.ndarray | None = None,
+                     cols: np.ndarray | None = None) -> float:
+    """min over matchings of useful arcs of sum (cost + penalty); 0 for the empty matching.
+    ``rows`` / ``cols``: only arcs from those objects to those (default: all of them)."""
+    useful, cost = model.useful, model.cost
+    if rows is not None or cols is not None:
+        pick = np.ix_(np.arange(len(cost)) if rows is None else rows, np.arange(len(cost)) if cols is None else cols)
+        useful, cost = useful[pick], cost[pick]
+    if cost.size == 0:
+        return 0.0
+    c = np.where(useful, np.minimum(cost + penalty, 0.0), 0.0)
+    r, k = linear_sum_assignment(c)
+    return float(c[r, k].sum())
 
 
 def plan_time_bound(
@@ -107,7 +115,7 @@ def plan_time_bound(
     max_arcs = problem.m - k_lower
 
     def dual(penalty: float) -> float:
-        return model.const + _relaxed_arc_cost(model, penalty) - penalty * max_arcs
+        return model.const + relaxed_arc_cost(model, penalty) - penalty * max_arcs
 
     best = dual(0.0)
     if not model.useful.any():
@@ -138,5 +146,5 @@ def lower_bounds(problem: GroupingProblem) -> LowerBounds:
     return LowerBounds(
         n_groups=k,
         plan_time_s=t,
-        parts={**{f"groups_{name}": float(v) for name, v in parts.items()}, "assignment_s": model.const + _relaxed_arc_cost(model, 0.0)},
+        parts={**{f"groups_{name}": float(v) for name, v in parts.items()}, "assignment_s": model.const + relaxed_arc_cost(model, 0.0)},
     )

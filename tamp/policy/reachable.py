@@ -17,9 +17,8 @@ from typing import Literal
 
 import numpy as np
 import torch
-from scipy.optimize import linear_sum_assignment
 
-from tamp.grouping.bounds import ArcModel, arc_model
+from tamp.grouping.bounds import ArcModel, arc_model, relaxed_arc_cost
 from tamp.grouping.problem import GroupingProblem
 from tamp.policy.batch import make_batch
 from tamp.policy.stacking_env import StackingEnv
@@ -49,12 +48,7 @@ def remaining_bound(model: ArcModel, free: np.ndarray, top: int) -> float:
     a min-cost matching of their useful arcs (each object at most one successor and one
     predecessor; W_max ignored)."""
     cols = np.flatnonzero(free)
-    rows = np.append(cols, top) if top >= 0 else cols
-    if cols.size == 0:
-        return 0.0
-    cost = np.minimum(np.where(model.useful[np.ix_(rows, cols)], model.cost[np.ix_(rows, cols)], 0.0), 0.0)
-    i, j = linear_sum_assignment(cost)
-    return float(cost[i, j].sum())
+    return relaxed_arc_cost(model, 0.0, np.append(cols, top) if top >= 0 else cols, cols)
 
 
 def best_reachable(problem: GroupingProblem, width: int = 64, *, semantic_rule: bool = True, layer_rule: bool = True,
