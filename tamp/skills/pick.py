@@ -59,13 +59,23 @@ def pick(world, mp: MotionPlanner, object_id: str, *, riders: tuple[str, ...] = 
         dead_ends: set[str] = set()  # grasps after which ``then`` was infeasible
         failed: Counter = Counter()  # look-ahead failures per grasp family
         last_then = None
+
+        def spent(g: Grasp) -> bool:  # ``then`` failed after it, or after then_tries grasps of its family
+            return then is not None and (g.name in dead_ends or failed[_family(g)] >= then_tries)
+
         for base in bases:
+            if then is not None and all(spent(g) for g in grasps):
+                why["then: infeasible with every grasp"] += 1
+                break  # no grasp is left whose follow-on command may be feasible
             world.set_robot(base=base0, arm=arm0, gripper=width0)
             world.set_robot(arm=home)
             if not base_ok(base):
                 why["base pose collides"] += 1
                 continue
             for g in grasps:
+                if spent(g):
+                    why["then: infeasible with this grasp"] += 1  # before its IK: the outcome is known
+                    continue
                 world.set_robot(base=base, arm=home, gripper=g.width)
                 free = mp.checker()
                 touch = mp.checker(allowed=[("robot", object_id)])
@@ -85,14 +95,10 @@ def pick(world, mp: MotionPlanner, object_id: str, *, riders: tuple[str, ...] = 
                     why["lift: no IK"] += 1
                     continue
                 if then is not None:
-                    family = g.name.rsplit("_", 1)[0]  # rim, chord45, ..., handle, knob, corner
-                    if g.name in dead_ends or failed[family] >= then_tries:
-                        why["then: infeasible with this grasp"] += 1
-                        continue
                     nxt = _look_ahead(world, mp, object_id, riders, support, base, g, q_grasp, then)
                     if not nxt:
                         dead_ends.add(g.name)  # the place does not depend on where the pick stood
-                        failed[family] += 1
+                        failed[_family(g)] += 1
                         why[f"then: {nxt.reason}"] += 1
                         last_then = nxt
                         continue
@@ -104,6 +110,11 @@ def pick(world, mp: MotionPlanner, object_id: str, *, riders: tuple[str, ...] = 
     then_why = f" and then a feasible next command (last: {last_then.message()})" if last_then is not None else ""
     return Infeasible("pick", f"no base pose and grasp of {object_id} gives a feasible pick" + then_why,
                       (object_id, *riders), tuple(sorted(why.items())))
+
+
+def _family(g: Grasp) -> str:
+    """The grasp's family: rim, chord45, ..., handle, knob, corner."""
+    return g.name.rsplit("_", 1)[0]
 
 
 def _look_ahead(world, mp: MotionPlanner, oid: str, riders, support: str, base, g, q_grasp, then: Then):

@@ -280,6 +280,36 @@ def test_a_pick_whose_next_command_is_never_feasible_says_why(far_world):
     assert not out and "and then a feasible next command (last: nowhere to put it (test)" in out.reason
 
 
+def test_a_pick_stops_searching_once_every_grasp_family_has_spent_its_follow_on_tries(far_world, monkeypatch):
+    """A grasp whose follow-on command failed (or whose family used up ``then_tries``) is not
+    solved again from other standing poses: once every family is spent the search ends, with the
+    same answer, after one look-ahead per family and no IK for the spent grasps."""
+    from tamp.grasps import grasps_for
+    from tamp.skills.planner import MotionPlanner as Planner
+
+    world = far_world
+    mp = MotionPlanner(world)
+    families = {g.name.rsplit("_", 1)[0] for g in grasps_for(world.category("cup_0"))}
+    looks: list[str] = []
+    solves = {"n": 0}
+    real_ik = Planner.ik
+
+    def counted(self, *args, **kwargs):
+        solves["n"] += 1
+        return real_ik(self, *args, **kwargs)
+
+    def never():
+        looks.append("then")
+        return Infeasible("place", "nowhere to put it (test)", ("cup_0",))
+
+    monkeypatch.setattr(Planner, "ik", counted)
+    out = pick(world, mp, "cup_0", then=never, then_tries=1)
+    assert not out
+    assert 1 <= len(looks) <= len(families)  # one look-ahead per family at most, from whichever base
+    assert ("then: infeasible with every grasp", 1) in out.counts  # it stopped before the last bases
+    assert solves["n"] <= 3 * len(grasps_for(world.category("cup_0")))  # not every base x grasp (~500 before)
+
+
 def test_a_pick_from_where_the_arm_was_left_goes_by_way_of_home_when_the_direct_transit_fails(far_world, monkeypatch):
     """After a place on the table the arm stays out; when the next pick needs no drive but no
     transit from there is found, the pick tucks first and transits from home."""
