@@ -65,6 +65,28 @@ def pose_error(a: np.ndarray, b: np.ndarray) -> tuple[float, float]:
     return float(np.linalg.norm(a[:3, 3] - b[:3, 3])), float(np.linalg.norm(_rotation_log(a[:3, :3].T @ b[:3, :3])))
 
 
+def line_check(start: np.ndarray, target: np.ndarray, fk: ForwardKinematics, tolerance: float = 0.002,
+               rot_tolerance: float = 0.02) -> Callable[[np.ndarray], bool]:
+    """Whether the tool at ``q`` is within ``tolerance`` / ``rot_tolerance`` of the straight line
+    from pose ``start`` to ``target``: compared with the line's pose at the fraction its position
+    projects to (the rotation's fraction for a turn on the spot)."""
+    p0, p1 = start[:3, 3], target[:3, 3]
+    d = p1 - p0
+    length_sq = float(d @ d)
+    turn = pose_error(start, target)[1]
+
+    def on_line(q: np.ndarray) -> bool:
+        pose = fk(q)
+        if length_sq > 1e-12:
+            u = float(np.clip((pose[:3, 3] - p0) @ d / length_sq, 0.0, 1.0))
+        else:
+            u = float(np.clip(pose_error(start, pose)[1] / turn, 0.0, 1.0)) if turn > 1e-12 else 0.0
+        pos_err, rot_err = pose_error(pose, interpolate_pose(start, target, u))
+        return pos_err <= tolerance and rot_err <= rot_tolerance
+
+    return on_line
+
+
 def _reduce(dense: np.ndarray, poses: list[np.ndarray], fk: ForwardKinematics, check: IsValid,
             tolerance: float, rot_tolerance: float, resolution: float) -> list[int]:
     """Indices of the dense IK points to keep (Douglas-Peucker in joint space, judged in task space)."""
@@ -164,4 +186,4 @@ def cartesian_path(
     poses = dense_poses
     dense_arr = np.array(dense)
     keep = _reduce(dense_arr, poses, fk, check, tolerance, rot_tolerance, resolution)
-    return PlannedPath(dense_arr[keep], PlanStats("cartesian", True, attempts=1, checks=calls[0]))
+    return PlannedPath(dense_arr[keep], PlanStats("cartesian", True, attempts=1, checks=calls[0]), dense_arr)

@@ -17,8 +17,9 @@ import numpy as np
 
 from robots.limits import JointLimits
 from tamp.motion.carry_limits import CarryLimit, carry_timing
-from tamp.motion.cartesian import ForwardKinematics, InverseKinematics, cartesian_path
+from tamp.motion.cartesian import ForwardKinematics, InverseKinematics, cartesian_path, line_check
 from tamp.motion.level import BRANCH_GAP, LevelHold, across_branches, branch_gap, level_path
+from tamp.motion.line_timing import time_along_line
 from tamp.motion.planning import IsValid, PlannedPath, Routes, plan_base_path, plan_joint_path
 from tamp.motion.timing import time_blended_or_stop, time_stop_at_waypoints
 from tamp.motion.trajectory import TimedTrajectory
@@ -54,16 +55,20 @@ class TimedMotion:
 
 
 def _planned_and_timed(kind: str, plan: Callable[[], PlannedPath], limits: JointLimits, is_valid: IsValid,
-                       blended: bool, resolution: float, carry: CarryLimit | None = None) -> TimedMotion:
+                       blended: bool, resolution: float, carry: CarryLimit | None = None,
+                       timing: Callable[[PlannedPath], TimedTrajectory] | None = None) -> TimedMotion:
     """Run ``plan``, time its path (blended with a re-check, or stopping at waypoints; within a
-    carried stack's acceleration limit when ``carry`` is given), keep both costs."""
+    carried stack's acceleration limit when ``carry`` is given; with ``timing`` when given), keep
+    both costs."""
     saved = is_valid.current_state() if isinstance(is_valid, MovesRobot) else None
     try:
         t0 = time.perf_counter()
         path = plan()
         t1 = time.perf_counter()
         used = None
-        if carry is not None:
+        if timing is not None:
+            traj = timing(path)
+        elif carry is not None:
             traj, used = carry_timing(path.waypoints, limits, carry, is_valid=is_valid, resolution=resolution)
         elif blended:
             traj = time_blended_or_stop(path.waypoints, limits, is_valid, resolution)
@@ -115,12 +120,19 @@ def plan_timed_cartesian_motion(
     resolution: float = 0.02,
     tolerance: float = 0.002,
 ) -> TimedMotion:
-    """A straight-line tool motion, timed stopping at its (few) waypoints so it stays on the line."""
+    """A straight-line tool motion, timed through its dense IK points without stopping where the
+    tool then stays on the line, else stopping at its (few) waypoints (tamp.motion.line_timing)."""
     bounds = (limits.position_min, limits.position_max)
+    on_line = line_check(fk(np.asarray(q_start, dtype=float)), np.asarray(target, dtype=float), fk, tolerance)
+
+    def timing(path: PlannedPath) -> TimedTrajectory:
+        return time_along_line(path.dense if path.dense is not None else path.waypoints, path.waypoints, limits,
+                               on_line, is_valid, resolution)
+
     return _planned_and_timed(
         kind, lambda: cartesian_path(q_start, target, fk, ik, is_valid, bounds, tolerance=tolerance,
                                      resolution=resolution),
-        limits, is_valid, False, resolution)
+        limits, is_valid, False, resolution, timing=timing)
 
 
 def plan_timed_base_motion(

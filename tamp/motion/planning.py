@@ -78,6 +78,7 @@ class PlannedPath:
 
     waypoints: np.ndarray
     stats: PlanStats = field(default_factory=lambda: PlanStats("none", True))
+    dense: np.ndarray | None = None  # a Cartesian line's IK points (every centimetre), the waypoints reduced from
 
     @property
     def length(self) -> float:
