@@ -75,8 +75,15 @@ def line_check(start: np.ndarray, target: np.ndarray, fk: ForwardKinematics, tol
     length_sq = float(d @ d)
     turn = pose_error(start, target)[1]
 
+    r0 = start[:3, :3]
+
     def on_line(q: np.ndarray) -> bool:
         pose = fk(q)
+        if turn <= 1e-12 and length_sq > 1e-12:  # the usual line: the tool's orientation stays as it starts
+            u = float(np.clip((pose[:3, 3] - p0) @ d / length_sq, 0.0, 1.0))
+            cos = (float(np.sum(r0 * pose[:3, :3])) - 1.0) / 2.0  # trace(r0^T r)
+            return bool(np.linalg.norm(pose[:3, 3] - (p0 + u * d)) <= tolerance
+                        and math.acos(min(1.0, max(-1.0, cos))) <= rot_tolerance)
         if length_sq > 1e-12:
             u = float(np.clip((pose[:3, 3] - p0) @ d / length_sq, 0.0, 1.0))
         else:

@@ -117,7 +117,7 @@ def time_along_line(dense: np.ndarray, waypoints: np.ndarray, limits: JointLimit
     of its reduced ``waypoints`` with the reason in ``note``."""
     safe = time_stop_at_waypoints(waypoints, limits, dt)
     pts = _as_path(dense, limits)
-    if len(pts) <= 2:
+    if len(pts) <= 2 or len(safe.waypoints) <= 2:  # one straight segment: one rest-to-rest profile already
         return TimedTrajectory(safe.q, safe.dq, safe.ddq, dt, STOP_AT_WAYPOINTS, "", safe.waypoints, BLENDED)
     coef = fit_line(pts)
     sampled, reason = None, ""

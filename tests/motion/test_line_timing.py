@@ -81,3 +81,38 @@ def test_planned_cartesian_motions_use_the_line_timing(panda_box):
     m = plan_timed_cartesian_motion(start, target, panda_box.fk, panda_box.ik, panda_box.checker(), LIM)
     assert m.trajectory.timing == BLENDED
     assert m.trajectory.duration < time_stop_at_waypoints(m.path.waypoints, LIM).duration
+
+
+def test_an_exported_line_re_timed_slower_stays_on_the_line(panda_box, tmp_path):
+    """``tamp export --speed-scale`` re-times the exported line on its reduced waypoints: still
+    within the limits it was asked for and the tool still on the line."""
+    from tamp.motion.export import MotionSegment, export_motion
+    from tamp.motion.retime import retime
+    from tamp.motion.trajectory_file import read_trajectory_file
+
+    path, pose, target = _line(panda_box)
+    on_line = line_check(pose, target, panda_box.fk)
+    traj = time_along_line(path.dense, path.waypoints, LIM, on_line, panda_box.checker())
+    assert traj.timing == BLENDED
+    export_motion([MotionSegment("approach", traj, LIM)], tmp_path, formats=("json",))
+    loaded = read_trajectory_file(tmp_path / "000_approach.json")
+    out, slow = retime(loaded, loaded.header.get("timing", BLENDED), LIM, 0.5)
+    assert first_violation(out.q, out.dq, out.ddq, slow, out.dt) is None
+    assert out.duration > traj.duration
+    assert all(on_line(q) for q in out.q[::5])
+
+
+@pytest.mark.parametrize("turning", [False, True])
+def test_line_check_accepts_poses_on_the_line_and_refuses_those_off_it(turning):
+    from robots.kinematics import rot_z, transform
+    from tamp.motion.cartesian import interpolate_pose
+
+    start = transform(rot_z(0.3), (0.4, 0.1, 0.5))
+    target = transform(rot_z(0.3 + (0.4 if turning else 0.0)), (0.4, 0.1, 0.3))
+    on = interpolate_pose(start, target, 0.3)
+    beside = on.copy()
+    beside[0, 3] += 0.003  # 3 mm off the line
+    twisted = on @ transform(rot_z(0.03))  # 0.03 rad off its orientation
+    poses = [on, beside, twisted, start, target]
+    check = line_check(start, target, lambda q: poses[int(q[0])])
+    assert [check(np.array([k])) for k in range(len(poses))] == [True, False, False, True, True]
