@@ -9,7 +9,10 @@ rest-to-rest ruckig profile of that share is run along it, at limits that keep e
 its velocity limit and :data:`SHARES` of its acceleration and jerk ones. Kept only when every
 sample is inside the joint limits, the tool stays within the line's tolerances (every
 :data:`CHECK_EVERY`-th sample and the last, by forward kinematics), ``is_valid`` holds on samples
-``resolution`` apart, and it is faster than stopping; otherwise the stop timing of the reduced
+``resolution`` apart, and it is faster than stopping. The dense points' segments were checked
+when the line was planned (every ``resolution``), so ``is_valid`` is asked again only when a
+sample strays more than :data:`NEAR_CHECKED` of ``resolution`` from them (an interval the
+planner's own checks already leave between checked states is ten times that); otherwise the stop timing of the reduced
 waypoints, with the reason in its note. The waypoints it keeps are the reduced ones either way
 (what ``tamp export`` re-times).
 """
@@ -23,6 +26,7 @@ from ruckig import InputParameter
 
 from robots.limits import JointLimits
 from tamp.motion.limit_check import first_violation
+from tamp.motion.retime import path_deviation
 from tamp.motion.timing import (
     IsValid,
     _as_path,
@@ -37,7 +41,8 @@ from tamp.motion.trajectory import BLENDED, DT, STOP_AT_WAYPOINTS, TimedTrajecto
 
 DEGREE = 5  # of the polynomial in arc length fitted through the dense points (ends exact)
 SHARES = (1.0, 0.8, 0.6)  # of the acceleration and jerk limits the arc-length profile tries, in turn
-CHECK_EVERY = 10  # samples between the tool-pose checks against the line
+CHECK_EVERY = 25  # samples between the tool-pose checks against the line (25 ms: a few millimetres)
+NEAR_CHECKED = 0.05  # of ``resolution``: samples this close to the dense points' checked segments need no new check
 
 
 def fit_line(pts: np.ndarray, degree: int = DEGREE) -> np.ndarray:
@@ -133,7 +138,8 @@ def time_along_line(dense: np.ndarray, waypoints: np.ndarray, limits: JointLimit
             reason = f"line timing is not faster ({(len(q) - 1) * dt:.3f} s vs {safe.duration:.3f} s)"
         elif (off := next((k for k in checked if not on_line(q[k])), None)) is not None:
             reason = f"line timing leaves the line at t={off * dt:.3f} s"
-        elif is_valid is not None and (k := first_invalid_sample(q, is_valid, resolution)) is not None:
+        elif is_valid is not None and path_deviation(q, pts) > NEAR_CHECKED * resolution \
+                and (k := first_invalid_sample(q, is_valid, resolution)) is not None:
             reason = f"line timing collides at t={k * dt:.3f} s"
         else:
             return TimedTrajectory(q, dq, ddq, dt, BLENDED, "", safe.waypoints, BLENDED)

@@ -67,7 +67,9 @@ def test_a_refused_line_timing_falls_back_to_stopping_at_the_waypoints(panda_box
         calls["n"] += 1
         return calls["n"] < 3
 
-    traj = time_along_line(path.dense, path.waypoints, LIM, on_line, valid if refuse == "collision" else None)
+    # a resolution far below the curve's distance from the checked dense segments: re-checked
+    traj = time_along_line(path.dense, path.waypoints, LIM, on_line, valid if refuse == "collision" else None,
+                           resolution=1e-7)
     stop = time_stop_at_waypoints(path.waypoints, LIM)
     assert traj.timing == STOP_AT_WAYPOINTS and traj.requested == BLENDED
     assert ("leaves the line" if refuse == "line" else "collides") in traj.note
@@ -116,3 +118,21 @@ def test_line_check_accepts_poses_on_the_line_and_refuses_those_off_it(turning):
     poses = [on, beside, twisted, start, target]
     check = line_check(start, target, lambda q: poses[int(q[0])])
     assert [check(np.array([k])) for k in range(len(poses))] == [True, False, False, True, True]
+
+
+def test_samples_next_to_the_checked_dense_segments_are_not_checked_again(panda_box):
+    """The dense points' segments were checked when the line was planned: a curve within
+    NEAR_CHECKED x resolution of them is kept without asking ``is_valid`` again."""
+    from tamp.motion.line_timing import NEAR_CHECKED
+    from tamp.motion.retime import path_deviation
+
+    path, pose, target = _line(panda_box)
+    asked = {"n": 0}
+
+    def refuse(q):
+        asked["n"] += 1
+        return False
+
+    traj = time_along_line(path.dense, path.waypoints, LIM, line_check(pose, target, panda_box.fk), refuse)
+    assert path_deviation(traj.q, path.dense) <= NEAR_CHECKED * 0.02
+    assert traj.timing == BLENDED and asked["n"] == 0
