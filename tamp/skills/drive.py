@@ -20,10 +20,12 @@ def at_home(world) -> bool:
 
 
 def tuck(world, mp: MotionPlanner, label: str, mode: str = KINEMATIC, phase: str = "main") -> list[Motion]:
-    """The arm home (no motion if it is there already); raises PlanningFailure."""
+    """The arm home (no motion if it is there already): a transfer while it holds an object (what
+    the run check expects of an arm motion that carries one), else a transit; raises PlanningFailure."""
     if at_home(world):
         return []
-    return [mp.arm_to(world.config.home, mp.checker(), "transit", label, mode, phase)]
+    kind = "transfer" if world.grasp is not None else "transit"
+    return [mp.arm_to(world.config.home, mp.checker(), kind, label, mode, phase)]
 
 
 def drive(world, mp: MotionPlanner, goal: np.ndarray, label: str) -> Command | Infeasible:

@@ -480,3 +480,18 @@ def test_a_stack_is_not_placed_where_the_pose_above_passes_a_tall_neighbour_with
                                    for r, _ in refused.counts), refused
         assert isinstance(results[0.030], Command)
 
+
+
+def test_a_tuck_while_holding_an_object_is_a_transfer_else_a_transit(far_world, hold):
+    """The run check refuses a transit while the gripper holds an object (it would be a missing
+    release): the tuck before a tucked carry is a transfer."""
+    from tamp.skills.drive import tuck
+
+    world = far_world
+    mp = MotionPlanner(world)
+    with world.saved():
+        world.set_robot(arm=world.config.home + 0.3)
+        assert [m.kind for m in tuck(world, mp, "tuck (test)")] == ["transit"]
+    hold("cup_0", mp)  # lifted: the arm is out
+    with world.saved():
+        assert [m.kind for m in tuck(world, mp, "tuck cup_0 (test)")] == ["transfer"]
