@@ -114,6 +114,31 @@ def segment_states(a: np.ndarray, b: np.ndarray, resolution: float, difference=N
     return a + np.outer(np.linspace(0.0, 1.0, n + 1), delta)
 
 
+def coarse_to_fine(n: int) -> list[int]:
+    """0..n-1 ordered coarse to fine: every 2^k-th index for k from the largest down, each once."""
+    seen = bytearray(n)
+    order: list[int] = []
+    step = 1 << max(n - 1, 1).bit_length()
+    while step >= 1:
+        for i in range(0, n, step):
+            if not seen[i]:
+                seen[i] = 1
+                order.append(i)
+        step //= 2
+    return order
+
+
+def path_is_free(waypoints: np.ndarray, is_valid: IsValid, resolution: float, difference=None) -> bool:
+    """Whether every state of :func:`first_invalid_on_path` is valid: the same states, checked
+    coarse to fine, so a blocked path (a straight line or a route round the table, metres long) is
+    usually refused after a few checks instead of after every state up to the obstacle."""
+    parts = [segment_states(a, b, resolution, difference) for a, b in zip(waypoints[:-1], waypoints[1:], strict=True)]
+    if not parts:
+        return True  # no segment: nothing to check (as first_invalid_on_path)
+    states = np.vstack([parts[0], *(p[1:] for p in parts[1:])])  # a junction once
+    return all(is_valid(states[i]) for i in coarse_to_fine(len(states)))
+
+
 def first_invalid_on_path(
     waypoints: np.ndarray, is_valid: IsValid, resolution: float, difference=None
 ) -> np.ndarray | None:
@@ -270,12 +295,12 @@ def _plan(
         )
     for k, g in valid_goals:  # a direct, densely checked straight line first
         line = np.stack([start, g])
-        if first_invalid_on_path(line, check, resolution, difference) is None:
+        if path_is_free(line, check, resolution, difference):
             return PlannedPath(line, PlanStats("straight_line", True, checks=check.calls, goal_index=k))
     for k, g in valid_goals if routes is not None else ():  # then the caller's routes, densely checked
         for xy in routes(start, g):
             path = _route_path(start, g, np.asarray(xy, dtype=float), difference)
-            if _in_bounds(path, space.low, space.high) and first_invalid_on_path(path, check, resolution, difference) is None:
+            if _in_bounds(path, space.low, space.high) and path_is_free(path, check, resolution, difference):
                 return PlannedPath(path, PlanStats("route", False, checks=check.calls, goal_index=k))
     if attempts <= 0:
         raise NoPathError("neither the straight line nor a route is free (no sampling planner asked for)",

@@ -6,6 +6,8 @@ import sys
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from robots.config import arm_limits
 from tamp.motion.planning import (
@@ -214,3 +216,35 @@ def test_a_start_a_hair_past_a_joint_limit_is_planned_from_the_limit():
     start[6] = BOUNDS[0][6] - 0.01  # really outside: refused
     with pytest.raises(InvalidStartError, match="outside the bounds"):
         plan_joint_path(start, START, lambda q: True, BOUNDS)
+
+
+@given(st.integers(min_value=1, max_value=300))
+def test_coarse_to_fine_orders_every_index_once_the_ends_first(n):
+    from tamp.motion.planning import coarse_to_fine
+
+    order = coarse_to_fine(n)
+    assert sorted(order) == list(range(n))
+    assert order[0] == 0
+    if n > 2:  # the first checks spread over the path: the first four indices split it into pieces
+        first = sorted(order[:4])
+        assert max(np.diff([*first, n])) <= n // 2 + 1
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.tuples(st.floats(-1, 1), st.floats(-1, 1)), min_size=1, max_size=5),
+       st.floats(-1.2, 1.2), st.floats(0.05, 0.5))
+def test_path_is_free_agrees_with_the_first_invalid_state(points, wall, radius):
+    """The same states, checked in another order: free exactly when no first invalid state exists."""
+    from tamp.motion.planning import path_is_free
+
+    path = np.array(points, dtype=float)
+    calls = {"seq": 0, "c2f": 0}
+
+    def valid(key):
+        def check(q):
+            calls[key] += 1
+            return bool(np.hypot(q[0] - wall, q[1]) > radius)
+        return check
+
+    first = first_invalid_on_path(path, valid("seq"), 0.01)
+    assert path_is_free(path, valid("c2f"), 0.01) == (first is None)
