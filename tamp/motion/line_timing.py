@@ -40,8 +40,8 @@ from tamp.motion.timing import (
 from tamp.motion.trajectory import BLENDED, DT, STOP_AT_WAYPOINTS, TimedTrajectory
 
 DEGREE = 5  # of the polynomial in arc length fitted through the dense points (ends exact)
-SHARES = (1.0, 0.8, 0.6)  # of the acceleration and jerk limits the arc-length profile tries, in turn
-CHECK_EVERY = 25  # samples between the tool-pose checks against the line (25 ms: a few millimetres)
+SHARES = (0.8, 0.6)  # of the acceleration and jerk limits the arc-length profile tries, in turn (the rest for the curvature)
+CHECK_EVERY = 10  # samples between the tool-pose checks against the line (10 ms: ~4 mm of travel on a fast line)
 NEAR_CHECKED = 0.05  # of ``resolution``: samples this close to the dense points' checked segments need no new check
 
 
@@ -87,7 +87,7 @@ def _profile(coef: np.ndarray, limits: JointLimits, share: float, dt: float) -> 
     acc = float(np.min(share * limits.acceleration[moving] / d1[moving]))
     # the path's curvature takes q'' u'^2 of the acceleration: slow down until it fits in the rest
     curved = d2 > 1e-12
-    if curved.any() and share < 1.0:
+    if curved.any():
         vel = min(vel, float(np.sqrt(np.min((1.0 - share) * limits.acceleration[curved] / d2[curved]))))
     jerk = float(np.min(share * limits.jerk[moving] / d1[moving]))
     inp = InputParameter(1)
@@ -123,7 +123,7 @@ def time_along_line(dense: np.ndarray, waypoints: np.ndarray, limits: JointLimit
     safe = time_stop_at_waypoints(waypoints, limits, dt)
     pts = _as_path(dense, limits)
     if len(pts) <= 2 or len(safe.waypoints) <= 2:  # one straight segment: one rest-to-rest profile already
-        return TimedTrajectory(safe.q, safe.dq, safe.ddq, dt, STOP_AT_WAYPOINTS, "", safe.waypoints, BLENDED)
+        return safe
     coef = fit_line(pts)
     sampled, reason = None, ""
     for share in SHARES:

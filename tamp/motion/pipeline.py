@@ -1,4 +1,4 @@
-"""One arm or base motion end to end: plan (OMPL or Cartesian), then time it (blended or stop), with costs.
+"""One arm or base motion end to end: plan (OMPL or Cartesian), then time it (blended, along a line, or stop), with costs.
 
 This is the entry point the executor calls per motion segment; each step's wall time is kept
 so benchmarks can split planning into solve / simplify / timing. Planning and the blend's

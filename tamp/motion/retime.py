@@ -6,7 +6,9 @@ collision-checked path. A blended motion is re-blended with ruckig at the scaled
 run's via velocities x S) and kept only if every new sample stays within :data:`PATH_TOLERANCE` of the simulated blend (the curve the
 simulator checked for collisions); with the default acceleration scale (S^2) the blend is the same
 curve in slow motion and passes, otherwise it falls back to stop-at-waypoints timing on the
-planned segments, and the trajectory's note says why.
+planned segments, and the trajectory's note says why. A blended motion that passes through no
+interior waypoint (a Cartesian line timed along the line) is replayed as the same curve in slow
+motion (:func:`slow_motion`) where the scaled limits hold.
 """
 
 from __future__ import annotations
@@ -20,6 +22,8 @@ from tamp.motion.limit_check import first_violation
 from tamp.motion.trajectory import BLENDED, DT, STOP_AT_WAYPOINTS, TimedTrajectory
 from tamp.motion.trajectory_file import LoadedTrajectory
 
+SLOW_MOTION_MARGINS = (1.0, 0.98, 0.95)  # of the speed scale a slow-motion replay tries: resampling a curve
+# timed at the full limits overshoots them by a few per cent in finite-difference jerk
 PATH_TOLERANCE = 1e-3  # rad (or m), Euclidean over the joints: how far a re-timed blend may leave the simulated one
 
 
@@ -66,11 +70,39 @@ def _run_vias(traj: LoadedTrajectory, wps: np.ndarray) -> np.ndarray | None:
     return vias
 
 
+def slow_motion(q: np.ndarray, dq: np.ndarray, ddq: np.ndarray, speed: float, dt: float = DT):
+    """The sampled curve replayed ``speed`` (<= 1) times as fast: q(t * s) resampled every ``dt``
+    (cubic Hermite on the samples' positions and velocities), velocities x s, accelerations x s^2,
+    with s at most ``speed`` so the replay ends on a sample; the same curve, at rest at both ends."""
+    n_old = len(q) - 1
+    n_new = max(1, int(np.ceil(n_old / speed - 1e-9)))
+    x = np.arange(n_new + 1) * (n_old / n_new)  # old sample index of each new sample
+    i = np.minimum(np.floor(x).astype(int), n_old - 1)
+    f = (x - i)[:, None]
+    p0, p1, m0, m1 = q[i], q[i + 1], dq[i] * dt, dq[i + 1] * dt
+    h00, h10, h01, h11 = 2 * f**3 - 3 * f**2 + 1, f**3 - 2 * f**2 + f, -2 * f**3 + 3 * f**2, f**3 - f**2
+    s = n_old / n_new
+    q_new = h00 * p0 + h10 * m0 + h01 * p1 + h11 * m1
+    dq_new = s * ((6 * f**2 - 6 * f) * (p0 - p1) + (3 * f**2 - 4 * f + 1) * m0 + (3 * f**2 - 2 * f) * m1) / dt
+    ddq_new = s * s * ((1 - f) * ddq[i] + f * ddq[i + 1])
+    q_new[0], q_new[-1] = q[0], q[-1]
+    dq_new[[0, -1]] = 0.0
+    ddq_new[[0, -1]] = 0.0
+    return q_new, dq_new, ddq_new
+
+
 def _blend(traj: LoadedTrajectory, wps: np.ndarray, limits: JointLimits, speed: float):
-    """The run's blend re-solved at ``limits`` with its via velocities x ``speed``; (q, dq, ddq) or a reason."""
+    """The run's blend re-solved at ``limits`` with its via velocities x ``speed``; (q, dq, ddq) or a reason.
+    A curve that does not pass through its interior waypoints (a Cartesian line timed along the
+    line, tamp.motion.line_timing) is first replayed slower as it is (:func:`slow_motion`), where
+    that keeps the limits."""
     from tamp.motion.timing import _blended_samples, time_blended
 
     vias = _run_vias(traj, wps)
+    for margin in SLOW_MOTION_MARGINS if vias is None and speed <= 1.0 else ():
+        slowed = slow_motion(traj.q, traj.dq, traj.ddq, speed * margin)
+        if first_violation(*slowed, limits, DT) is None:
+            return slowed, ""
     if vias is None:  # not the executor's blend through these waypoints: blend afresh
         fresh = time_blended(wps, limits)
         return ((fresh.q, fresh.dq, fresh.ddq), "") if fresh.timing == BLENDED else (None, fresh.note)

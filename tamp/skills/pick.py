@@ -64,7 +64,7 @@ def pick(world, mp: MotionPlanner, object_id: str, *, riders: tuple[str, ...] = 
             return then is not None and (g.name in dead_ends or failed[_family(g)] >= then_tries)
 
         for base in bases:
-            if then is not None and all(spent(g) for g in grasps):
+            if then is not None and grasps and all(spent(g) for g in grasps):
                 why["then: infeasible with every grasp"] += 1
                 break  # no grasp is left whose follow-on command may be feasible
             world.set_robot(base=base0, arm=arm0, gripper=width0)

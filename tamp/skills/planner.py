@@ -80,7 +80,8 @@ class MotionPlanner:
 
     def arm_line(self, target: np.ndarray, is_valid, kind: str, label: str, mode: str = KINEMATIC,
                  phase: str = "main") -> Motion:
-        """Straight-line tool motion to ``target`` (4x4), stop-at-waypoint timing; raises PlanningFailure."""
+        """Straight-line tool motion to ``target`` (4x4), timed along the line (stopping at its
+        waypoints where that is not kept: tamp.motion.line_timing); raises PlanningFailure."""
         start = self.world.robot.arm_q()
         k = self.kinematics
         m = plan_timed_cartesian_motion(start, target, k.fk, k.ik_step, is_valid, self.limits, kind)

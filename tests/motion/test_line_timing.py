@@ -86,10 +86,11 @@ def test_planned_cartesian_motions_use_the_line_timing(panda_box):
 
 
 def test_an_exported_line_re_timed_slower_stays_on_the_line(panda_box, tmp_path):
-    """``tamp export --speed-scale`` re-times the exported line on its reduced waypoints: still
-    within the limits it was asked for and the tool still on the line."""
+    """``tamp export --speed-scale`` replays an exported line-timed motion as the same curve, slower
+    (it does not pass through its reduced waypoints, so there are no via velocities to re-blend
+    with): within the scaled limits and the tool still on the line."""
     from tamp.motion.export import MotionSegment, export_motion
-    from tamp.motion.retime import retime
+    from tamp.motion.retime import path_deviation, retime
     from tamp.motion.trajectory_file import read_trajectory_file
 
     path, pose, target = _line(panda_box)
@@ -100,7 +101,9 @@ def test_an_exported_line_re_timed_slower_stays_on_the_line(panda_box, tmp_path)
     loaded = read_trajectory_file(tmp_path / "000_approach.json")
     out, slow = retime(loaded, loaded.header.get("timing", BLENDED), LIM, 0.5)
     assert first_violation(out.q, out.dq, out.ddq, slow, out.dt) is None
-    assert out.duration > traj.duration
+    assert out.timing == BLENDED and not out.note  # the same curve in slow motion, not stops
+    assert out.duration == pytest.approx(2 * traj.duration, abs=0.002)
+    assert path_deviation(out.q, traj.q) < 1e-6
     assert all(on_line(q) for q in out.q[::5])
 
 

@@ -495,3 +495,31 @@ def test_a_tuck_while_holding_an_object_is_a_transfer_else_a_transit(far_world, 
     hold("cup_0", mp)  # lifted: the arm is out
     with world.saved():
         assert [m.kind for m in tuck(world, mp, "tuck cup_0 (test)")] == ["transfer"]
+
+
+def test_skipping_spent_grasps_returns_the_command_a_search_without_them_returns(far_world):
+    """A family whose follow-on fails is dropped from the search before its IK; the pick found is
+    then the one a search over the other families alone finds (the same base and grasp)."""
+    from tamp.grasps import grasps_for
+
+    world = far_world
+    mp = MotionPlanner(world)
+    grasps = grasps_for(world.category("cup_0"))
+    first = grasps[0].name.rsplit("_", 1)[0]  # the family tried first
+
+    def held_family() -> str:
+        rel = world.grasp.tcp_to_object
+        g = min(grasps, key=lambda g: float(np.abs(np.linalg.inv(g.tcp_in_object) - rel).max()))  # the one held
+        return g.name.rsplit("_", 1)[0]
+
+    def then():
+        if held_family() == first:
+            return Infeasible("place", "not with this family (test)", ("cup_0",))
+        return Command("place", ("cup_0",), ())
+
+    skipped = pick(world, mp, "cup_0", then=then, then_tries=1)
+    alone = pick(world, mp, "cup_0", then=then, then_tries=1,
+                 grasp_filter=lambda g: g.name.rsplit("_", 1)[0] != first)
+    assert skipped and alone
+    assert skipped.grasp.name == alone.grasp.name and np.array_equal(skipped.base, alone.base)
+    assert not skipped.grasp.name.startswith(first)
