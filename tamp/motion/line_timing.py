@@ -40,7 +40,9 @@ from tamp.motion.timing import (
 from tamp.motion.trajectory import BLENDED, DT, STOP_AT_WAYPOINTS, TimedTrajectory
 
 DEGREE = 5  # of the polynomial in arc length fitted through the dense points (ends exact)
-SHARES = (0.8, 0.6)  # of the acceleration and jerk limits the arc-length profile tries, in turn (the rest for the curvature)
+SHARES = (1.0, 0.8, 0.6)  # of the acceleration and jerk limits the arc-length profile tries, in turn
+# (below 1, the rest is kept for the curve's bends; at 1 the limit check alone decides: on two
+# 15-object runs, starting at 0.8 made the runs 0.2 s and 1.3 s slower)
 CHECK_EVERY = 10  # samples between the tool-pose checks against the line (10 ms: ~4 mm of travel on a fast line)
 NEAR_CHECKED = 0.05  # of ``resolution``: samples this close to the dense points' checked segments need no new check
 
@@ -87,7 +89,7 @@ def _profile(coef: np.ndarray, limits: JointLimits, share: float, dt: float) -> 
     acc = float(np.min(share * limits.acceleration[moving] / d1[moving]))
     # the path's curvature takes q'' u'^2 of the acceleration: slow down until it fits in the rest
     curved = d2 > 1e-12
-    if curved.any():
+    if curved.any() and share < 1.0:
         vel = min(vel, float(np.sqrt(np.min((1.0 - share) * limits.acceleration[curved] / d2[curved]))))
     jerk = float(np.min(share * limits.jerk[moving] / d1[moving]))
     inp = InputParameter(1)
