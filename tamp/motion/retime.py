@@ -22,8 +22,8 @@ from tamp.motion.limit_check import first_violation
 from tamp.motion.trajectory import BLENDED, DT, STOP_AT_WAYPOINTS, TimedTrajectory
 from tamp.motion.trajectory_file import LoadedTrajectory
 
-SLOW_MOTION_MARGINS = (1.0, 0.98, 0.95)  # of the speed scale a slow-motion replay tries: resampling a curve
-# timed at the full limits overshoots them by a few per cent in finite-difference jerk
+SLOW_MOTION_MARGINS = (1.0, 0.98, 0.95)  # of the speed scale a slow-motion replay tries (the resampling's
+# rounding can take a curve timed at the full limits a hair past the scaled ones)
 PATH_TOLERANCE = 1e-3  # rad (or m), Euclidean over the joints: how far a re-timed blend may leave the simulated one
 
 
@@ -72,19 +72,29 @@ def _run_vias(traj: LoadedTrajectory, wps: np.ndarray) -> np.ndarray | None:
 
 def slow_motion(q: np.ndarray, dq: np.ndarray, ddq: np.ndarray, speed: float, dt: float = DT):
     """The sampled curve replayed ``speed`` (<= 1) times as fast: q(t * s) resampled every ``dt``
-    (cubic Hermite on the samples' positions and velocities), velocities x s, accelerations x s^2,
-    with s at most ``speed`` so the replay ends on a sample; the same curve, at rest at both ends."""
+    (quintic Hermite on the samples' positions, velocities and accelerations, so the replay's
+    finite-difference jerk is the curve's x s^3), velocities x s, accelerations x s^2, with s at
+    most ``speed`` so the replay ends on a sample; the same curve, at rest at both ends."""
     n_old = len(q) - 1
     n_new = max(1, int(np.ceil(n_old / speed - 1e-9)))
     x = np.arange(n_new + 1) * (n_old / n_new)  # old sample index of each new sample
     i = np.minimum(np.floor(x).astype(int), n_old - 1)
     f = (x - i)[:, None]
-    p0, p1, m0, m1 = q[i], q[i + 1], dq[i] * dt, dq[i + 1] * dt
-    h00, h10, h01, h11 = 2 * f**3 - 3 * f**2 + 1, f**3 - 2 * f**2 + f, -2 * f**3 + 3 * f**2, f**3 - f**2
+    f2, f3, f4, f5 = f**2, f**3, f**4, f**5
+    p0, p1 = q[i], q[i + 1]
+    v0, v1 = dq[i] * dt, dq[i + 1] * dt
+    a0, a1 = ddq[i] * dt * dt, ddq[i + 1] * dt * dt
+    pos = ((1 - 10 * f3 + 15 * f4 - 6 * f5) * p0 + (f - 6 * f3 + 8 * f4 - 3 * f5) * v0
+           + 0.5 * (f2 - 3 * f3 + 3 * f4 - f5) * a0 + 0.5 * (f3 - 2 * f4 + f5) * a1
+           + (-4 * f3 + 7 * f4 - 3 * f5) * v1 + (10 * f3 - 15 * f4 + 6 * f5) * p1)
+    vel = ((-30 * f2 + 60 * f3 - 30 * f4) * (p0 - p1) + (1 - 18 * f2 + 32 * f3 - 15 * f4) * v0
+           + 0.5 * (2 * f - 9 * f2 + 12 * f3 - 5 * f4) * a0 + 0.5 * (3 * f2 - 8 * f3 + 5 * f4) * a1
+           + (-12 * f2 + 28 * f3 - 15 * f4) * v1)
+    acc = ((-60 * f + 180 * f2 - 120 * f3) * (p0 - p1) + (-36 * f + 96 * f2 - 60 * f3) * v0
+           + 0.5 * (2 - 18 * f + 36 * f2 - 20 * f3) * a0 + 0.5 * (6 * f - 24 * f2 + 20 * f3) * a1
+           + (-24 * f + 84 * f2 - 60 * f3) * v1)
     s = n_old / n_new
-    q_new = h00 * p0 + h10 * m0 + h01 * p1 + h11 * m1
-    dq_new = s * ((6 * f**2 - 6 * f) * (p0 - p1) + (3 * f**2 - 4 * f + 1) * m0 + (3 * f**2 - 2 * f) * m1) / dt
-    ddq_new = s * s * ((1 - f) * ddq[i] + f * ddq[i + 1])
+    q_new, dq_new, ddq_new = pos, s * vel / dt, s * s * acc / (dt * dt)
     q_new[0], q_new[-1] = q[0], q[-1]
     dq_new[[0, -1]] = 0.0
     ddq_new[[0, -1]] = 0.0

@@ -98,14 +98,20 @@ def test_a_motion_timed_within_recorded_slowed_limits_is_scaled_from_them(tmp_pa
 
 
 def test_slow_motion_is_the_same_curve_within_the_scaled_limits():
-    from tamp.motion.retime import slow_motion
+    """A curve timed at the full limits (stop timing) replayed at S: within the limits x S (x S^2,
+    x S^3) at the first of SLOW_MOTION_MARGINS that keeps them, the same curve, ends at rest."""
+    from tamp.motion.retime import SLOW_MOTION_MARGINS, slow_motion
     from tamp.motion.timing import time_stop_at_waypoints
 
     traj = time_stop_at_waypoints(PATH, LIM)
     for speed in (0.5, 0.3, 1.0):
-        # a curve timed at the full limits: 5 % slower keeps the resampling inside the scaled ones
-        q, dq, ddq = slow_motion(traj.q, traj.dq, traj.ddq, 0.95 * speed)
-        assert len(q) - 1 == int(np.ceil((traj.samples - 1) / (0.95 * speed) - 1e-9))
+        kept = None
+        for margin in SLOW_MOTION_MARGINS:
+            q, dq, ddq = slow_motion(traj.q, traj.dq, traj.ddq, speed * margin)
+            if first_violation(q, dq, ddq, LIM.scaled(speed), traj.dt) is None:
+                kept = margin
+                break
+        assert kept is not None
+        assert len(q) - 1 == int(np.ceil((traj.samples - 1) / (speed * kept) - 1e-9))
         assert np.array_equal(q[[0, -1]], traj.q[[0, -1]]) and not dq[[0, -1]].any()
         assert path_deviation(q, traj.q) < 1e-6
-        assert first_violation(q, dq, ddq, LIM.scaled(speed), traj.dt) is None
