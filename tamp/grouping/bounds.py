@@ -40,6 +40,7 @@ class ArcModel:
     const: float
     cost: np.ndarray
     useful: np.ndarray
+    per_arc: float = 0.0  # the part of every arc's cost that does not depend on its distance
 
     def time_of(self, groups: list[list[int]] | tuple[tuple[int, ...], ...]) -> float:
         """T through the arc form (tests check it equals ``problem.plan_time``)."""
@@ -52,11 +53,12 @@ def arc_model(problem: GroupingProblem) -> ArcModel:
     m = problem.m
     eq20 = problem.time_form == "eq20"
     const = (0.0 if eq20 else p.C1 * m) + (2 * m - 1) * p.L1 / p.v2
-    cost = problem.distances / p.v1 - 2.0 * p.L1 / p.v2 + (p.C1 if eq20 else 0.0)
+    per_arc = -2.0 * p.L1 / p.v2 + (p.C1 if eq20 else 0.0)
+    cost = problem.distances / p.v1 + per_arc
     pair_fits = problem.weights[:, None] + problem.weights[None, :] <= p.W_max + WEIGHT_TOL
     useful = problem.support & pair_fits & (cost < 0)
     np.fill_diagonal(useful, False)
-    return ArcModel(const=float(const), cost=cost, useful=useful)
+    return ArcModel(const=float(const), cost=cost, useful=useful, per_arc=float(per_arc))
 
 
 @dataclass(frozen=True)

@@ -74,21 +74,20 @@ def line_check(start: np.ndarray, target: np.ndarray, fk: ForwardKinematics, tol
     d = p1 - p0
     length_sq = float(d @ d)
     turn = pose_error(start, target)[1]
-
     r0 = start[:3, :3]
 
     def on_line(q: np.ndarray) -> bool:
         pose = fk(q)
-        if turn <= 1e-12 and length_sq > 1e-12:  # the usual line: the tool's orientation stays as it starts
-            u = float(np.clip((pose[:3, 3] - p0) @ d / length_sq, 0.0, 1.0))
-            cos = (float(np.sum(r0 * pose[:3, :3])) - 1.0) / 2.0  # trace(r0^T r)
-            return bool(np.linalg.norm(pose[:3, 3] - (p0 + u * d)) <= tolerance
-                        and math.acos(min(1.0, max(-1.0, cos))) <= rot_tolerance)
         if length_sq > 1e-12:
             u = float(np.clip((pose[:3, 3] - p0) @ d / length_sq, 0.0, 1.0))
         else:
             u = float(np.clip(pose_error(start, pose)[1] / turn, 0.0, 1.0)) if turn > 1e-12 else 0.0
-        pos_err, rot_err = pose_error(pose, interpolate_pose(start, target, u))
+        if turn <= 1e-12:  # the usual line: the orientation stays the start's (no slerp needed)
+            cos = (float(np.sum(r0 * pose[:3, :3])) - 1.0) / 2.0  # trace(r0^T r)
+            pos_err = float(np.linalg.norm(pose[:3, 3] - (p0 + u * d)))
+            rot_err = math.acos(min(1.0, max(-1.0, cos)))
+        else:
+            pos_err, rot_err = pose_error(pose, interpolate_pose(start, target, u))
         return pos_err <= tolerance and rot_err <= rot_tolerance
 
     return on_line

@@ -22,7 +22,6 @@ from __future__ import annotations
 from collections.abc import Callable
 
 import numpy as np
-from ruckig import InputParameter
 
 from robots.limits import JointLimits
 from tamp.motion.limit_check import first_violation
@@ -30,12 +29,9 @@ from tamp.motion.retime import path_deviation
 from tamp.motion.timing import (
     IsValid,
     _as_path,
-    _sample,
-    _smooth_ramp,
-    _solve,
-    _steps,
     first_invalid_sample,
     time_stop_at_waypoints,
+    unit_profile,
 )
 from tamp.motion.trajectory import BLENDED, DT, STOP_AT_WAYPOINTS, TimedTrajectory
 
@@ -92,16 +88,7 @@ def _profile(coef: np.ndarray, limits: JointLimits, share: float, dt: float) -> 
     if curved.any() and share < 1.0:
         vel = min(vel, float(np.sqrt(np.min((1.0 - share) * limits.acceleration[curved] / d2[curved]))))
     jerk = float(np.min(share * limits.jerk[moving] / d1[moving]))
-    inp = InputParameter(1)
-    inp.current_position, inp.current_velocity, inp.current_acceleration = [0.0], [0.0], [0.0]
-    inp.target_position, inp.target_velocity, inp.target_acceleration = [1.0], [0.0], [0.0]
-    inp.max_velocity, inp.max_acceleration, inp.max_jerk = [vel], [acc], [jerk]
-    prof = _solve(inp, 1, dt)
-    n = _steps(prof, dt)
-    s = _sample(prof, n, dt)[:, :, 0]
-    s[:, 0] += _smooth_ramp(n) * (1.0 - s[-1, 0])  # end exactly at 1 without a step
-    s[-1] = (1.0, 0.0, 0.0)
-    return np.vstack([[0.0, 0.0, 0.0], s])
+    return np.vstack([[0.0, 0.0, 0.0], unit_profile(vel, acc, jerk, dt)])
 
 
 def _along(coef: np.ndarray, prof: np.ndarray, pts: np.ndarray):

@@ -126,8 +126,7 @@ def plan_timed_cartesian_motion(
     on_line = line_check(fk(np.asarray(q_start, dtype=float)), np.asarray(target, dtype=float), fk, tolerance)
 
     def timing(path: PlannedPath) -> TimedTrajectory:
-        return time_along_line(path.dense if path.dense is not None else path.waypoints, path.waypoints, limits,
-                               on_line, is_valid, resolution)
+        return time_along_line(path.dense, path.waypoints, limits, on_line, is_valid, resolution)
 
     return _planned_and_timed(
         kind, lambda: cartesian_path(q_start, target, fk, ik, is_valid, bounds, tolerance=tolerance,

@@ -119,14 +119,19 @@ def _smooth_ramp(n: int) -> np.ndarray:
     return u**3 * (10.0 + u * (-15.0 + 6.0 * u))
 
 
-def _segment_profile(d: np.ndarray, limits: JointLimits, dt: float) -> Trajectory:
-    """Rest-to-rest 1-DoF profile of s from 0 to 1 along displacement ``d``."""
-    v, a, j = _segment_limits(d, limits)
+def unit_profile(v: float, a: float, j: float, dt: float = DT) -> np.ndarray:
+    """(n, 3) samples [s, ds, dds] at dt, 2 dt, ..., n dt of a rest-to-rest ruckig profile of s
+    from 0 to 1 within velocity ``v``, acceleration ``a`` and jerk ``j``; the last exactly (1, 0, 0)."""
     inp = InputParameter(1)
     inp.current_position, inp.current_velocity, inp.current_acceleration = [0.0], [0.0], [0.0]
     inp.target_position, inp.target_velocity, inp.target_acceleration = [1.0], [0.0], [0.0]
     inp.max_velocity, inp.max_acceleration, inp.max_jerk = [v], [a], [j]
-    return _solve(inp, 1, dt)
+    prof = _solve(inp, 1, dt)
+    n = _steps(prof, dt)
+    s = _sample(prof, n, dt)[:, :, 0]
+    s[:, 0] += _smooth_ramp(n) * (1.0 - s[-1, 0])  # end exactly at 1 without a step
+    s[-1] = (1.0, 0.0, 0.0)
+    return s
 
 
 def time_stop_at_waypoints(path: np.ndarray, limits: JointLimits, dt: float = DT) -> TimedTrajectory:
@@ -135,11 +140,7 @@ def time_stop_at_waypoints(path: np.ndarray, limits: JointLimits, dt: float = DT
     qs, dqs, ddqs = [pts[:1]], [np.zeros((1, limits.dof))], [np.zeros((1, limits.dof))]
     for p0, p1 in zip(pts[:-1], pts[1:], strict=True):
         d = p1 - p0
-        prof = _segment_profile(d, limits, dt)
-        n = _steps(prof, dt)
-        s = _sample(prof, n, dt)[:, :, 0]  # (n, [s, ds, dds])
-        s[:, 0] += _smooth_ramp(n) * (1.0 - s[-1, 0])  # end exactly at 1 without a step
-        s[-1] = (1.0, 0.0, 0.0)
+        s = unit_profile(*_segment_limits(d, limits), dt)  # (n, [s, ds, dds])
         qs.append(p0 + np.outer(s[:, 0], d))
         qs[-1][-1] = p1
         dqs.append(np.outer(s[:, 1], d))

@@ -37,10 +37,8 @@ class Reachable:
 def partial_time(env: StackingEnv, problem: GroupingProblem, model: ArcModel) -> np.ndarray:
     """(B,) the arc form's T of each episode's plan so far (tamp.grouping.bounds): the constant
     plus the cost of every stacking arc made; a finished episode's equals its plan time."""
-    p = problem.params
     arcs = (problem.m - env.free[:, :problem.m].numpy().sum(axis=1)) - env.n_groups.numpy()
-    per_arc = -2.0 * p.L1 / p.v2 + (p.C1 if problem.time_form == "eq20" else 0.0)
-    return model.const + env.path.numpy() / p.v1 + per_arc * arcs
+    return model.const + env.path.numpy() / problem.params.v1 + model.per_arc * arcs
 
 
 def remaining_bound(model: ArcModel, free: np.ndarray, top: int) -> float:
