@@ -20,6 +20,8 @@ Remedial actions the task layer asks for: :meth:`ActionExecutor.put_back`, :meth
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from robots.kinematics import yaw_of
@@ -30,6 +32,7 @@ from tamp.execution.report import CheckRecord
 from tamp.grasps import place_on_object, place_on_surface
 from tamp.skills import Command, Infeasible, MotionPlanner, drive, pick, place
 from tamp.skills.candidates import aligned_yaws, base_candidates, shared_bases
+from tamp.skills.command import KINEMATIC, Motion
 from tamp.skills.pick import REACH
 from tamp.skills.place import CARRY, HOME, NEIGHBOUR
 from tamp.task_plan import Action
@@ -69,14 +72,15 @@ class ActionExecutor:
             return aligned_yaws(reference, 8), True
         return aligned_yaws(reference, 4), False
 
-    def place_on(self, oid: str, below: str, max_bases: int | None = None) -> Command | Infeasible:
-        """The command putting the held ``oid`` centred on ``below`` (from the state now)."""
+    def place_on(self, oid: str, below: str, max_bases: int | None = None, lead=None) -> Command | Infeasible:
+        """The command putting the held ``oid`` centred on ``below`` (from the state now; ``lead``:
+        tamp.skills.place.place's)."""
         w = self.world
         lower = w.object_pose(below)
         target = place_on_object(lower, w.rest_height(w.category(below), w.category(oid)))
         yaws, free = self._yaws(oid, yaw_of(lower))
         return place(w, self.mp, target, below, "table", open_width=self.open_width, yaws=yaws, free_yaw=free,
-                     max_bases=max_bases)
+                     max_bases=max_bases, lead=lead)
 
     def place_in_slot(self, bottom: str, xy, max_bases: int | None = None) -> Command | Infeasible:
         """The command putting the held stack of ``bottom`` in the cabinet slot centred at ``xy``;
@@ -110,19 +114,23 @@ class ActionExecutor:
                     grasp_filter=(lambda g: g.name not in avoid) if avoid else None)
 
     def _pick(self, kind: str, oid: str, riders=(), support: str = "table", then=None, bases=None,
-              reached: Command | None = None) -> Command:
+              reached: Command | None = None, hold_lift: bool = False) -> Motion | None:
         """Plan and execute a pick; ``reached``: a pick of ``oid`` whose reach phase already ran (the
-        drive back to the table ran it), of which only the rest is executed."""
+        drive back to the table ran it), of which only the rest is executed. ``hold_lift``: a
+        kinematic lift that ends the pick is not run but returned (the place that follows starts
+        with it); else None."""
         if reached is not None:
-            self.steps.execute(reached, MAIN)
-            cmd = reached
+            cmd, phase = reached, MAIN
         else:
-            cmd = self._plan_pick(oid, riders, support, then, bases)
+            cmd, phase = self._plan_pick(oid, riders, support, then, bases), None
             if not cmd:
                 raise SkillFailure(kind, cmd)
-            self.steps.execute(cmd)
+        last = cmd.steps[-1]
+        lift = last if hold_lift and isinstance(last, Motion) and last.group == "arm" and last.mode == KINEMATIC \
+            and last.phase == MAIN else None
+        self.steps.execute(replace(cmd, steps=cmd.steps[:-1]) if lift is not None else cmd, phase)
         self.open_width, self.held_grasp = cmd.grasp.width, cmd.grasp.name
-        return cmd
+        return lift
 
     def _put_down(self, cmd: Command, phase: str | tuple[str, ...] | None = None) -> list[CheckRecord]:
         """Execute a place command (or its non-carry part) and check the rest of everything released."""
@@ -159,9 +167,18 @@ class ActionExecutor:
         reached = self._start_pick(action) if reached is None else reached
         if not reached:
             raise SkillFailure("stack", reached)
-        self._pick("stack", oid, reached=reached)
-        cmd = self.place_on(oid, below)  # from the measured grasp
+        lift = self._pick("stack", oid, reached=reached, hold_lift=True)
+        w = self.world
+        if lift is None:
+            cmd = self.place_on(oid, below)  # from the measured grasp
+        else:  # planned from the lift's end, starting with the lift (joined with the transfer where kept)
+            lifting = self.mp.checker(allowed=[(oid, "table"), ("robot", oid)])  # the lift's (_stack_pick's support)
+            with w.saved():
+                w.set_robot(arm=lift.motion.trajectory.q[-1])
+                cmd = self.place_on(oid, below, lead=(lift, lifting))
         if not cmd:
+            if lift is not None:
+                self.steps.play(lift)
             raise SkillFailure("stack", cmd, holding=True)
         return self._put_down(cmd)
 

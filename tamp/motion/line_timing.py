@@ -66,7 +66,7 @@ def fit_line(pts: np.ndarray, degree: int = DEGREE) -> np.ndarray:
     return coef
 
 
-def _poly(coef: np.ndarray, u: np.ndarray, order: int) -> np.ndarray:
+def poly(coef: np.ndarray, u: np.ndarray, order: int) -> np.ndarray:
     """The ``order``-th derivative of the polynomial ``coef`` at ``u`` (rows: u, columns: joints)."""
     c = coef
     for _ in range(order):
@@ -75,11 +75,17 @@ def _poly(coef: np.ndarray, u: np.ndarray, order: int) -> np.ndarray:
 
 
 def _profile(coef: np.ndarray, limits: JointLimits, share: float, dt: float) -> np.ndarray:
-    """Rest-to-rest samples [u, du, ddu] of u from 0 to 1 within limits that keep every joint inside
-    its velocity limit and ``share`` of its acceleration and jerk ones (derivatives bounded on a grid)."""
+    """Rest-to-rest samples [u, du, ddu] of u from 0 to 1 within :func:`u_limits`."""
+    return np.vstack([[0.0, 0.0, 0.0], unit_profile(*u_limits(coef, limits, share), dt)])
+
+
+def u_limits(coef: np.ndarray, limits: JointLimits, share: float) -> tuple[float, float, float]:
+    """Velocity, acceleration and jerk limits of u along the curve ``coef`` that keep every joint
+    inside its velocity limit and ``share`` of its acceleration and jerk ones (derivatives bounded
+    on a grid)."""
     grid = np.linspace(0.0, 1.0, 101)
-    d1 = np.abs(_poly(coef, grid, 1)).max(axis=0)
-    d2 = np.abs(_poly(coef, grid, 2)).max(axis=0)
+    d1 = np.abs(poly(coef, grid, 1)).max(axis=0)
+    d2 = np.abs(poly(coef, grid, 2)).max(axis=0)
     moving = d1 > 1e-12
     vel = float(np.min(limits.velocity[moving] / d1[moving]))
     acc = float(np.min(share * limits.acceleration[moving] / d1[moving]))
@@ -88,14 +94,14 @@ def _profile(coef: np.ndarray, limits: JointLimits, share: float, dt: float) -> 
     if curved.any() and share < 1.0:
         vel = min(vel, float(np.sqrt(np.min((1.0 - share) * limits.acceleration[curved] / d2[curved]))))
     jerk = float(np.min(share * limits.jerk[moving] / d1[moving]))
-    return np.vstack([[0.0, 0.0, 0.0], unit_profile(vel, acc, jerk, dt)])
+    return vel, acc, jerk
 
 
-def _along(coef: np.ndarray, prof: np.ndarray, pts: np.ndarray):
+def along_curve(coef: np.ndarray, prof: np.ndarray, pts: np.ndarray):
     """(q, dq, ddq) of the polynomial path at the profile's samples, the ends exactly the points'."""
     u, du, ddu = prof[:, 0], prof[:, 1], prof[:, 2]
-    q = _poly(coef, u, 0)
-    d1, d2 = _poly(coef, u, 1), _poly(coef, u, 2)
+    q = poly(coef, u, 0)
+    d1, d2 = poly(coef, u, 1), poly(coef, u, 2)
     dq = d1 * du[:, None]
     ddq = d2 * (du**2)[:, None] + d1 * ddu[:, None]
     q[0], q[-1] = pts[0], pts[-1]
@@ -116,7 +122,7 @@ def time_along_line(dense: np.ndarray, waypoints: np.ndarray, limits: JointLimit
     coef = fit_line(pts)
     sampled, reason = None, ""
     for share in SHARES:
-        sampled = _along(coef, _profile(coef, limits, share, dt), pts)
+        sampled = along_curve(coef, _profile(coef, limits, share, dt), pts)
         if (bad := first_violation(*sampled, limits, dt)) is None:
             break
         sampled, reason = None, f"line timing breaks a limit: {bad.message(dt)}"

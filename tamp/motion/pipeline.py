@@ -19,7 +19,8 @@ from robots.limits import JointLimits
 from tamp.motion.carry_limits import CarryLimit, carry_timing
 from tamp.motion.cartesian import ForwardKinematics, InverseKinematics, cartesian_path, line_check
 from tamp.motion.level import BRANCH_GAP, LevelHold, across_branches, branch_gap, level_path
-from tamp.motion.line_timing import time_along_line
+from tamp.motion.line_join import LinePart, time_joined
+from tamp.motion.line_timing import OnLine, time_along_line
 from tamp.motion.planning import IsValid, PlannedPath, Routes, plan_base_path, plan_joint_path
 from tamp.motion.timing import time_blended_or_stop, time_stop_at_waypoints
 from tamp.motion.trajectory import TimedTrajectory
@@ -123,7 +124,7 @@ def plan_timed_cartesian_motion(
     """A straight-line tool motion, timed through its dense IK points without stopping where the
     tool then stays on the line, else stopping at its (few) waypoints (tamp.motion.line_timing)."""
     bounds = (limits.position_min, limits.position_max)
-    on_line = line_check(fk(np.asarray(q_start, dtype=float)), np.asarray(target, dtype=float), fk, tolerance)
+    on_line = line_checker(q_start, target, fk, tolerance)
 
     def timing(path: PlannedPath) -> TimedTrajectory:
         return time_along_line(path.dense, path.waypoints, limits, on_line, is_valid, resolution)
@@ -132,6 +133,39 @@ def plan_timed_cartesian_motion(
         kind, lambda: cartesian_path(q_start, target, fk, ik, is_valid, bounds, tolerance=tolerance,
                                      resolution=resolution),
         limits, is_valid, False, resolution, timing=timing)
+
+
+def join_lines(head: TimedMotion | None, head_line: OnLine | None, head_valid: IsValid | None,
+               joint: TimedMotion, joint_valid: IsValid,
+               tail: TimedMotion | None, tail_line: OnLine | None, tail_valid: IsValid | None,
+               limits: JointLimits, kind: str, resolution: float = 0.02) -> TimedMotion | None:
+    """The Cartesian line ``head`` (or None), the joint motion ``joint`` and the line ``tail`` (or
+    None), each planned and timed with its checker, as one motion without stops
+    (tamp.motion.line_join), or None where that is not kept. ``head_line`` / ``tail_line``: whether
+    the tool at q is on that line. Checkers that move the robot are put back."""
+    parts = [None if m is None else LinePart(m.path.dense, m.path.waypoints, on, valid)
+             for m, on, valid in ((head, head_line, head_valid), (tail, tail_line, tail_valid))]
+    motions = [m for m in (head, joint, tail) if m is not None]
+    checkers = [v for v in (head_valid, joint_valid, tail_valid) if v is not None]
+    saved = [v.current_state() if isinstance(v, MovesRobot) else None for v in checkers]
+    try:
+        t0 = time.perf_counter()
+        joined, _ = time_joined(parts[0], joint.path.waypoints, joint_valid, parts[1], limits,
+                                sum(m.trajectory.duration for m in motions), resolution)
+        spent = time.perf_counter() - t0
+    finally:
+        for v, state in zip(checkers, saved, strict=True):
+            if state is not None:
+                v.set_state(state)
+    if joined is None:
+        return None
+    return TimedMotion(kind, PlannedPath(joined.waypoints, joint.path.stats), joined,
+                       sum(m.plan_s for m in motions), sum(m.timing_s for m in motions) + spent)
+
+
+def line_checker(q_start: np.ndarray, target: np.ndarray, fk: ForwardKinematics, tolerance: float = 0.002) -> OnLine:
+    """Whether the tool at q is on the line from where it is at ``q_start`` to ``target`` (4x4)."""
+    return line_check(fk(np.asarray(q_start, dtype=float)), np.asarray(target, dtype=float), fk, tolerance)
 
 
 def plan_timed_base_motion(

@@ -119,18 +119,19 @@ def _smooth_ramp(n: int) -> np.ndarray:
     return u**3 * (10.0 + u * (-15.0 + 6.0 * u))
 
 
-def unit_profile(v: float, a: float, j: float, dt: float = DT) -> np.ndarray:
-    """(n, 3) samples [s, ds, dds] at dt, 2 dt, ..., n dt of a rest-to-rest ruckig profile of s
-    from 0 to 1 within velocity ``v``, acceleration ``a`` and jerk ``j``; the last exactly (1, 0, 0)."""
+def unit_profile(v: float, a: float, j: float, dt: float = DT, v0: float = 0.0, v1: float = 0.0) -> np.ndarray:
+    """(n, 3) samples [s, ds, dds] at dt, 2 dt, ..., n dt of a ruckig profile of s from 0 (moving
+    at ``v0``) to 1 (moving at ``v1``; both at rest by default) within velocity ``v``, acceleration
+    ``a`` and jerk ``j``; the last exactly (1, v1, 0)."""
     inp = InputParameter(1)
-    inp.current_position, inp.current_velocity, inp.current_acceleration = [0.0], [0.0], [0.0]
-    inp.target_position, inp.target_velocity, inp.target_acceleration = [1.0], [0.0], [0.0]
+    inp.current_position, inp.current_velocity, inp.current_acceleration = [0.0], [float(v0)], [0.0]
+    inp.target_position, inp.target_velocity, inp.target_acceleration = [1.0], [float(v1)], [0.0]
     inp.max_velocity, inp.max_acceleration, inp.max_jerk = [v], [a], [j]
     prof = _solve(inp, 1, dt)
     n = _steps(prof, dt)
     s = _sample(prof, n, dt)[:, :, 0]
     s[:, 0] += _smooth_ramp(n) * (1.0 - s[-1, 0])  # end exactly at 1 without a step
-    s[-1] = (1.0, 0.0, 0.0)
+    s[-1] = (1.0, float(v1), 0.0)
     return s
 
 
@@ -183,16 +184,19 @@ def via_velocities(pts: np.ndarray, limits: JointLimits, scale: float = 1.0) -> 
     return vel
 
 
-def _blended_samples(pts: np.ndarray, vias: np.ndarray, limits: JointLimits, dt: float):
-    """Sample multi-DoF ruckig segments through ``pts`` with velocities ``vias`` (zero acceleration)."""
+def _blended_samples(pts: np.ndarray, vias: np.ndarray, limits: JointLimits, dt: float,
+                     accs: np.ndarray | None = None):
+    """Sample multi-DoF ruckig segments through ``pts`` with velocities ``vias`` and accelerations
+    ``accs`` (zero by default)."""
     dof = limits.dof
+    accs = np.zeros_like(vias) if accs is None else accs
     qs, dqs, ddqs = [pts[:1]], [np.zeros((1, dof))], [np.zeros((1, dof))]
     for i in range(len(pts) - 1):
         inp = InputParameter(dof)
         inp.synchronization = Synchronization.Time
         inp.current_position, inp.target_position = pts[i].tolist(), pts[i + 1].tolist()
         inp.current_velocity, inp.target_velocity = vias[i].tolist(), vias[i + 1].tolist()
-        inp.current_acceleration = inp.target_acceleration = [0.0] * dof
+        inp.current_acceleration, inp.target_acceleration = accs[i].tolist(), accs[i + 1].tolist()
         inp.max_velocity = limits.velocity.tolist()
         inp.max_acceleration = limits.acceleration.tolist()
         inp.max_jerk = limits.jerk.tolist()
@@ -207,7 +211,7 @@ def _blended_samples(pts: np.ndarray, vias: np.ndarray, limits: JointLimits, dt:
         # of finite-difference jerk at 1 kHz, which sent 12 of 700 drives to stop timing, 18 s, not 6.5 s),
         # smoothly (_smooth_ramp)
         samples[:, 0] += np.outer(_smooth_ramp(n), pts[i + 1] - samples[-1, 0])
-        samples[-1] = (pts[i + 1], vias[i + 1], np.zeros(dof))
+        samples[-1] = (pts[i + 1], vias[i + 1], accs[i + 1])
         qs.append(samples[:, 0])
         dqs.append(samples[:, 1])
         ddqs.append(samples[:, 2])

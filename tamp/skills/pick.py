@@ -24,7 +24,7 @@ from tamp.grasps import Grasp, grasps_for
 from tamp.motion.planning import PlanningFailure
 from tamp.skills.alongside import run_alongside
 from tamp.skills.candidates import LIFT, base_candidates, lifted, on_a_limit, same_base
-from tamp.skills.command import KINEMATIC, PHYSICS, Attach, Close, Command, Infeasible, Open
+from tamp.skills.command import KINEMATIC, PHYSICS, Attach, Close, Command, Infeasible, Motion, Open
 from tamp.skills.drive import at_home, tuck
 from tamp.skills.planner import MotionPlanner
 
@@ -159,17 +159,23 @@ def _plan(world, mp: MotionPlanner, oid: str, riders, support: str, base, g, q_p
         steps = [Open(g.width, f"open for {g.name}")]
         steps += [] if stays else _drive_to(world, mp, base, oid)
         stage = "transit"
+        free = mp.checker()
         try:
-            steps.append(mp.arm_to(q_pre, mp.checker(), "transit", f"pre-grasp {oid} ({g.name})"))
+            transit = mp.arm_to(q_pre, free, "transit", f"pre-grasp {oid} ({g.name})")
         except PlanningFailure:
             if at_home(world):
                 raise
             # no way found from where the last place (or an arm-out drive) left the arm: by way of home
             steps += tuck(world, mp, f"tuck before the pre-grasp of {oid}")
-            steps.append(mp.arm_to(q_pre, mp.checker(), "transit", f"pre-grasp {oid} ({g.name})"))
-        steps = [replace(st, phase=REACH) for st in run_alongside(world, steps)]
+            transit = mp.arm_to(q_pre, free, "transit", f"pre-grasp {oid} ({g.name})")
+        steps = [replace(st, phase=REACH) for st in run_alongside(world, [*steps, transit])]
         stage = "approach"
-        steps.append(mp.arm_line(tcp, mp.checker(allowed=[("robot", oid)]), "approach", f"approach {oid}"))
+        touch, label = mp.checker(allowed=[("robot", oid)]), f"approach {oid}"
+        approach = mp.arm_line(tcp, touch, "approach", label)
+        last = steps[-1]
+        joined = mp.joined(None, None, last, free, approach, touch, "approach") \
+            if isinstance(last, Motion) and last.motion is transit.motion else None  # not run during the drive
+        steps[-1:] = [joined] if joined is not None else [last, approach]
         steps.append(Close(oid, f"grasp {oid}"))
         world.set_robot(gripper=g.hold_width)
         world.attach(oid, riders=list(riders))

@@ -51,7 +51,8 @@ NEIGHBOUR = "a neighbour within"  # the reason a place candidate too close to an
 
 
 def place(world, mp: MotionPlanner, target: np.ndarray, support: str, surface: str, *, open_width: float,
-          yaws: list[float], free_yaw: bool = False, max_bases: int | None = None, expected_xy: tuple[float, float] | None = None, label: str = "") -> Command | Infeasible:
+          yaws: list[float], free_yaw: bool = False, max_bases: int | None = None,
+          expected_xy: tuple[float, float] | None = None, label: str = "", lead=None) -> Command | Infeasible:
     """Put the held object with its frame at ``target``'s position (4x4; yaw from ``yaws``).
 
     ``support``: what it will rest on (an object id, 'table' or 'cabinet'); ``surface``: where to
@@ -59,7 +60,9 @@ def place(world, mp: MotionPlanner, target: np.ndarray, support: str, surface: s
     to it). ``free_yaw`` (a round object): each base first tries the yaw that keeps the object as
     it is relative to the base (the wrist need not turn), then ``yaws``; with riders on board only
     that yaw (or, for a rectangle, ``yaws`` nearest first). ``max_bases``: try only
-    the first standing poses (a look-ahead from a pick).
+    the first standing poses (a look-ahead from a pick). ``lead``: (the kinematic lift that brought
+    the held object to where the robot stands now, not yet run, its checker): the command starts
+    with it, joined with the transfer and the lowering where that is kept (MotionPlanner.joined).
     """
     if world.grasp is None:
         raise RuntimeError("place(): nothing is held")
@@ -125,7 +128,7 @@ def place(world, mp: MotionPlanner, target: np.ndarray, support: str, surface: s
             with world.saved():
                 world.set_robot(base=base0, arm=arm0, gripper=width0)
                 steps = _plan(world, mp, oid, support, base, q_pre, tcp, open_width, mode, why,
-                              home=surface == "cabinet", above_gap=above_gap, carries=carries)
+                              home=surface == "cabinet", above_gap=above_gap, carries=carries, lead=lead)
             if steps is not None:
                 return Command("place", (oid, *riders), tuple(steps), base=np.asarray(base, float),
                                place_pose=obj, support=support, expected_xy=expected_xy)
@@ -134,13 +137,13 @@ def place(world, mp: MotionPlanner, target: np.ndarray, support: str, surface: s
 
 
 def _plan(world, mp: MotionPlanner, oid: str, support: str, base, q_pre, tcp, open_width: float, mode: str,
-          why: Counter, home: bool, above_gap: float, carries: dict) -> list | None:
+          why: Counter, home: bool, above_gap: float, carries: dict, lead=None) -> list | None:
     """The place's steps from the current state, or None (the reason counted in ``why``). ``home``:
     end with the arm tucked (a place in the cabinet, before the drive back); a place on the table
     leaves the arm where it retreated to, and the next skill tucks only if it drives. With riders
     (physics) the transfer keeps ``above_gap`` from other objects and the lowering line
     :data:`LOWER_CLEARANCE`. ``carries``: the carry drives already planned from this start, by
-    standing pose (:func:`_known_carry`)."""
+    standing pose (:func:`_known_carry`); ``lead``: :func:`place`'s."""
     stage = "drive"
     try:
         steps = _known_carry(world, mp, oid, support, base, mode, carries)
@@ -149,13 +152,20 @@ def _plan(world, mp: MotionPlanner, oid: str, support: str, base, q_pre, tcp, op
         # 8 mm on the table) and the placing's on the way down
         physics = mode == PHYSICS
         stage = "transfer"
-        steps.append(mp.arm_to(q_pre, mp.checker(held_clearance=above_gap if physics else 0.0), "transfer",
-                               f"above the place of {oid}", mode))
-        steps = run_alongside(world, steps, held_clearance=CARRY_CLEARANCE)  # kinematic carries only
+        above = mp.checker(held_clearance=above_gap if physics else 0.0)
+        transfer = mp.arm_to(q_pre, above, "transfer", f"above the place of {oid}", mode)
+        steps = run_alongside(world, [*steps, transfer], held_clearance=CARRY_CLEARANCE)  # kinematic carries only
         stage = "lower"
-        steps.append(mp.arm_line(tcp, mp.checker(allowed=[(oid, support)],
-                                                 held_clearance=LOWER_CLEARANCE if physics else 0.0),
-                                 "place", f"lower {oid} onto {support}", mode))
+        lower = mp.checker(allowed=[(oid, support)], held_clearance=LOWER_CLEARANCE if physics else 0.0)
+        down = mp.arm_line(tcp, lower, "place", f"lower {oid} onto {support}", mode)
+        head, head_valid = lead if lead is not None else (None, None)
+        joined = lead_in = None
+        if steps[-1] is transfer and not physics:  # not run during the drive: no stop above the place
+            lead_in = None if head is None else mp.joined(head, head_valid, transfer, above, down, lower, "place")
+            joined = lead_in or mp.joined(None, None, transfer, above, down, lower, "place")
+        steps[-1:] = [joined] if joined is not None else [steps[-1], down]
+        if head is not None and lead_in is None:
+            steps.insert(0, head)
         world.detach()
         steps.append(Detach(oid))
         width = release_width(world, oid, open_width)

@@ -12,6 +12,8 @@ import numpy as np
 from robots.kinematics import wrap_angle
 from tamp.motion.level import LevelHold
 from tamp.motion.pipeline import (
+    join_lines,
+    line_checker,
     plan_timed_base_motion,
     plan_timed_cartesian_motion,
     plan_timed_joint_motion,
@@ -88,6 +90,24 @@ class MotionPlanner:
         m = self._rider_timed(m, mode)
         self.world.set_robot(arm=m.trajectory.q[-1])
         return Motion("arm", kind, m, label, mode, phase)
+
+    def joined(self, head: Motion | None, head_valid, joint: Motion, joint_valid, tail: Motion | None, tail_valid,
+               kind: str, phase: str = "main") -> Motion | None:
+        """The kinematic line ``head`` (or None), arm motion ``joint`` and line ``tail`` (or None),
+        planned one after another with the checkers given, as one motion that runs from one into
+        the next without stopping (tamp.motion.pipeline.join_lines), labelled with all of them; or
+        None where that is not kept (then they run as they are). The robot stays where it is."""
+        parts = [m for m in (head, joint, tail) if m is not None]
+        if any(m.group != "arm" or m.mode != KINEMATIC for m in parts):
+            raise ValueError("joined: kinematic arm motions only")
+        fk = self.kinematics.fk
+
+        def on(m: Motion | None):
+            return None if m is None else line_checker(m.motion.trajectory.q[0], fk(m.motion.trajectory.q[-1]), fk)
+
+        j = join_lines(None if head is None else head.motion, on(head), head_valid, joint.motion, joint_valid,
+                       None if tail is None else tail.motion, on(tail), tail_valid, self.limits, kind)
+        return None if j is None else Motion("arm", kind, j, ", then ".join(m.label for m in parts), KINEMATIC, phase)
 
     def _carry(self, mode: str):
         """The held stack's CarryLimit for a ``mode`` motion (tamp.motion.carry_limits.carry_limit_of):

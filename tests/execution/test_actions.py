@@ -56,3 +56,31 @@ def _half_width(world, oid: str) -> float:
 def _gap(world, a: str, b: str) -> float:
     pts = pb.getClosestPoints(world.objects[a].body, world.objects[b].body, 0.1, physicsClientId=world.client)
     return float(min(p[8] for p in pts))
+
+
+def _stacked(join: bool, monkeypatch):
+    """Run ``stack cup_0 on saucer_0`` in a fresh world (joined motions off unless ``join``):
+    (the action's step records, its checks)."""
+    from tamp.task_plan import Action
+
+    with monkeypatch.context() as m:
+        if not join:
+            m.setattr(MotionPlanner, "joined", lambda self, *a, **k: None)
+        with World(scene_from_categories(["saucer", "cup"], 0, "stack_two")) as w:
+            settle(w, 0.2)
+            ex = ActionExecutor(w, MotionPlanner(w), StepRunner(w))
+            checks = ex.stack(Action("stack", 0, ("cup_0",), "saucer_0", 0.0))
+            return ex.steps.take_steps(), checks
+
+
+def test_a_stack_lifts_carries_and_lowers_in_one_motion_without_stopping_between(monkeypatch):
+    """The lift that ends the pick, the transfer above the place and the lowering run as one motion
+    (planned from the lift's end before the lift runs); the cup still rests on the saucer, sooner."""
+    joined, checks = _stacked(True, monkeypatch)
+    apart, checks_apart = _stacked(False, monkeypatch)
+    assert all(c.ok for c in checks) and all(c.ok for c in checks_apart)
+    labels = [s.label for s in joined]
+    assert "lift cup_0, then above the place of cup_0, then lower cup_0 onto saucer_0" in labels
+    assert not any(", then " in s.label for s in apart)
+    assert [s.kind for s in apart if s.kind in ("retreat", "transfer", "place")][:3] == ["retreat", "transfer", "place"]
+    assert sum(s.duration_s for s in joined) < sum(s.duration_s for s in apart) - 0.1

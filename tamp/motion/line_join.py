@@ -1,0 +1,158 @@
+"""A joint motion joined with the Cartesian lines before and after it, without stopping between them.
+
+A stack action lifts the grasped object along a line (tamp.motion.line_timing), stops, moves it
+above its place pose (a joint motion), stops, and lowers it along a line; each stop costs a braking
+and an accelerating phase. Here the lines and the joint motion run as one: a line before it leaves
+its end moving at an exit speed, the joint motion starts with that velocity and acceleration and
+arrives where the line after it starts already moving down that line (its waypoints blended in
+between as :func:`tamp.motion.timing.time_blended` blends them), and each line is the same smooth
+curve through its dense IK points as :func:`tamp.motion.line_timing.time_along_line` runs, with a
+profile of its arc-length share that starts or ends at that speed. The lines stay on the line
+exactly as the line timing's do; only the joint motion leaves its planned segments (it bends out
+of and into the lines), so it is checked again as a whole with its own checker.
+
+Speeds at the joins are tried as shares of the fastest each line allows (:data:`ENTRY_SHARES`), at
+the line timing's acceleration shares that keep a reserve for the curves' bends; the fastest
+candidate that keeps every limit, stays on the lines, is collision-free and beats the motions
+timed apart is kept. Otherwise there is no joined motion and they run as they were.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from ruckig import RuckigError
+
+from robots.limits import JointLimits
+from tamp.motion.limit_check import first_violation
+from tamp.motion.line_timing import (
+    CHECK_EVERY,
+    NEAR_CHECKED,
+    SHARES,
+    OnLine,
+    along_curve,
+    fit_line,
+    u_limits,
+)
+from tamp.motion.retime import path_deviation
+from tamp.motion.timing import (
+    IsValid,
+    _as_path,
+    _blended_samples,
+    first_invalid_sample,
+    unit_profile,
+    via_velocities,
+)
+from tamp.motion.trajectory import BLENDED, DT, TimedTrajectory
+
+ENTRY_SHARES = (0.8, 0.6, 0.4, 0.2)  # of a line's fastest arc-length speed, the speeds at its join
+ACCELERATION_SHARES = SHARES[1:]  # of the lines' acceleration and jerk limits (the rest for the curves' bends)
+NONE_TIMED = "ruckig times no speed at the joins"
+
+
+@dataclass(frozen=True, eq=False)
+class LinePart:
+    """A Cartesian line to join: its dense IK points, its reduced waypoints, whether the tool at a
+    configuration is on it, and the checker it was planned with."""
+
+    dense: np.ndarray
+    waypoints: np.ndarray
+    on_line: OnLine
+    is_valid: IsValid
+
+
+def _line_samples(coef: np.ndarray, pts: np.ndarray, limits: JointLimits, share: float, entry: float,
+                  leaving: bool, dt: float):
+    """(q, dq, ddq) along a line's curve from rest to its end at ``entry`` of its fastest speed
+    (``leaving``: a line before the joint motion), or from its start at that speed to rest."""
+    vel, acc, jerk = u_limits(coef, limits, share)
+    du = entry * vel
+    prof = unit_profile(vel, acc, jerk, dt, v1=du) if leaving else unit_profile(vel, acc, jerk, dt, v0=du)
+    return along_curve(coef, np.vstack([[0.0, 0.0 if leaving else du, 0.0], prof]), pts)
+
+
+def _candidates(lines, joint: np.ndarray, limits: JointLimits, dt: float):
+    """Every (duration, (q, dq, ddq), (first, last) sample of the joint part) ruckig can time, fastest
+    first; ``lines``: (dense points, fitted curve) of the line before and after, or (None, None)."""
+    out = []
+    for share in ACCELERATION_SHARES:
+        for entry in ENTRY_SHARES:
+            vias, accs = via_velocities(joint, limits), np.zeros_like(joint)
+            parts = []
+            try:
+                for k, (pts, coef) in enumerate(lines):
+                    if pts is None:
+                        parts.append(None)
+                        continue
+                    leaving = k == 0
+                    q, dq, ddq = _line_samples(coef, pts, limits, share, entry, leaving, dt)
+                    ours, theirs = (0, -1) if leaving else (-1, 0)  # the joint motion starts where the line
+                    vias[ours], accs[ours] = dq[theirs], ddq[theirs]  # before ends, ends where the one after starts
+                    parts.append((q, dq, ddq))
+                mid, _ = _blended_samples(joint, vias, limits, dt, accs)
+            except (RuntimeError, RuckigError):
+                continue
+            if mid is None:
+                continue
+            before, after = parts
+            pieces = ([before] if before is not None else []) + [mid] + ([after] if after is not None else [])
+            joined = tuple(np.concatenate([pieces[0][i], *(p[i][1:] for p in pieces[1:])]) for i in range(3))
+            first = 0 if before is None else len(before[0]) - 1
+            out.append(((len(joined[0]) - 1) * dt, joined, (first, first + len(mid[0]) - 1)))
+    return sorted(out, key=lambda c: c[0])
+
+
+def _off_line(line: LinePart | None, q: np.ndarray) -> int | None:
+    """The first checked sample of ``q`` (a line's part) off the line, or None."""
+    if line is None:
+        return None
+    return next((k for k in [*range(0, len(q), CHECK_EVERY), len(q) - 1] if not line.on_line(q[k])), None)
+
+
+def _line_collides(line: LinePart | None, q: np.ndarray, pts, resolution: float) -> int | None:
+    """The first invalid sample of a line's part, checked only where it strays from the checked dense points."""
+    if line is None or path_deviation(q, pts) <= NEAR_CHECKED * resolution:
+        return None
+    return first_invalid_sample(q, line.is_valid, resolution)
+
+
+def time_joined(head: LinePart | None, joint: np.ndarray, joint_valid: IsValid, tail: LinePart | None,
+                limits: JointLimits, beat: float, resolution: float = 0.02,
+                dt: float = DT) -> tuple[TimedTrajectory | None, str]:
+    """The line ``head`` (or none), the joint path ``joint`` (waypoints, planned with
+    ``joint_valid``) and the line ``tail`` (or none) run as one motion without stops (module
+    docstring), or None and why not; ``beat``: their duration timed apart, which it must beat."""
+    mid = _as_path(joint, limits)
+    if head is None and tail is None:
+        return None, "no line to join"
+    pts = [None if p is None else _as_path(p.dense, limits) for p in (head, tail)]
+    if len(mid) < 2 or any(p is not None and len(p) < 2 for p in pts) \
+            or (head is not None and np.abs(pts[0][-1] - mid[0]).max() > 1e-9) \
+            or (tail is not None and np.abs(mid[-1] - pts[1][0]).max() > 1e-9):
+        return None, "the motions do not meet"
+    lines = [(p, None if p is None else fit_line(p)) for p in pts]
+    reason = NONE_TIMED
+    for duration, (q, dq, ddq), (a, b) in _candidates(lines, mid, limits, dt):
+        if duration >= beat - dt / 2:  # the rest are slower still
+            slower = f"joined is not faster ({duration:.3f} s vs {beat:.3f} s)"
+            reason = slower if reason == NONE_TIMED else f"{reason}; the rest are not faster"
+            break
+        if (bad := first_violation(q, dq, ddq, limits, dt)) is not None:
+            reason = f"joined breaks a limit: {bad.message(dt)}"
+            continue
+        if _off_line(head, q[:a + 1]) is not None or _off_line(tail, q[b:]) is not None:
+            reason = "joined leaves a line"
+            continue
+        if (k := first_invalid_sample(q[a:b + 1], joint_valid, resolution)) is not None:
+            reason = f"joined collides between the lines at t={(a + k) * dt:.3f} s"
+            continue
+        if _line_collides(head, q[:a + 1], pts[0], resolution) is not None \
+                or _line_collides(tail, q[b:], pts[1], resolution) is not None:
+            reason = "joined collides on a line"
+            continue
+        wps = [_as_path(p.waypoints, limits) for p in (head, tail) if p is not None]
+        waypoints = np.vstack([*([wps[0]] if head is not None else []), mid[1 if head is not None else 0:],
+                               *([wps[-1][1:]] if tail is not None else [])])
+        return TimedTrajectory(q, dq, ddq, dt, BLENDED, "", waypoints, BLENDED), ""
+    return None, reason
