@@ -4,7 +4,9 @@ Every action first asks a skill for a complete command (planned inside ``World.s
 executes it (tamp.execution.motion_steps) and runs its physics checks:
 
 - ``stack b on a``: pick b (only with a grasp from which a feasible place on a follows), then the
-  place on a, planned again from the real state (b's measured pose in the hand);
+  place on a, planned again from the real state (b's measured pose in the hand) at the end of the
+  pick's lift before the lift runs (a kinematic replay ends in exactly that state), so the command
+  starts with the lift and runs it into the transfer and the lowering without stopping where that is kept;
 - ``grasp_stack a``: pick a with its riders (friction-held) where a feasible place in its slot follows;
 - ``transport``: the place-in-slot command, planned from the real state; its carry phase (the drive)
   is executed here, the rest is the plan's next action, ``place``;
@@ -72,17 +74,18 @@ class ActionExecutor:
             return aligned_yaws(reference, 8), True
         return aligned_yaws(reference, 4), False
 
-    def place_on(self, oid: str, below: str, max_bases: int | None = None, lead=None) -> Command | Infeasible:
-        """The command putting the held ``oid`` centred on ``below`` (from the state now; ``lead``:
-        tamp.skills.place.place's)."""
+    def place_on(self, oid: str, below: str, max_bases: int | None = None, lead=None,
+                 join: bool = True) -> Command | Infeasible:
+        """The command putting the held ``oid`` centred on ``below`` (from the state now; ``lead``,
+        ``join``: tamp.skills.place.place's)."""
         w = self.world
         lower = w.object_pose(below)
         target = place_on_object(lower, w.rest_height(w.category(below), w.category(oid)))
         yaws, free = self._yaws(oid, yaw_of(lower))
         return place(w, self.mp, target, below, "table", open_width=self.open_width, yaws=yaws, free_yaw=free,
-                     max_bases=max_bases, lead=lead)
+                     max_bases=max_bases, lead=lead, join=join)
 
-    def place_in_slot(self, bottom: str, xy, max_bases: int | None = None) -> Command | Infeasible:
+    def place_in_slot(self, bottom: str, xy, max_bases: int | None = None, join: bool = True) -> Command | Infeasible:
         """The command putting the held stack of ``bottom`` in the cabinet slot centred at ``xy``;
         when a neighbour stands within the place's clearance of the centre (a stack in the next slot
         wider than its bottom), a few millimetres off the centre (:data:`SLOT_SHIFTS`)."""
@@ -93,7 +96,7 @@ class ActionExecutor:
             target = place_on_surface(float(xy[0]) + dx, float(xy[1]) + dy, w.layout.cabinet.height)
             cmd = place(w, self.mp, target, "cabinet", "cabinet", open_width=self.open_width, yaws=yaws,
                         free_yaw=free, max_bases=max_bases, expected_xy=(float(xy[0]), float(xy[1])),
-                        label="in its cabinet slot")
+                        label="in its cabinet slot", join=join)
             first = cmd if first is None else first
             if cmd or not any(NEIGHBOUR in reason for reason, _ in cmd.counts):
                 return cmd if cmd else first
@@ -151,7 +154,7 @@ class ActionExecutor:
         w = self.world
         near = w.robot.base_pose() if near is None else near
         bases = shared_bases(w, w.object_pose(oid)[:2, 3], w.object_pose(below)[:2, 3], near)
-        return self._plan_pick(oid, then=lambda: self.place_on(oid, below, LOOK_AHEAD_BASES), bases=bases)
+        return self._plan_pick(oid, then=lambda: self.place_on(oid, below, LOOK_AHEAD_BASES, join=False), bases=bases)
 
     def _start_pick(self, action: Action, xy=None, near=None) -> Command | Infeasible:
         """Plan the pick a stack or grasp_stack action (its slot at ``xy``) starts with, standing poses
@@ -189,7 +192,7 @@ class ActionExecutor:
         w = self.world
         near = w.robot.base_pose() if near is None else near
         bases = base_candidates(w, w.object_pose(bottom)[:2, 3], "table", near)
-        return self._plan_pick(bottom, riders, then=lambda: self.place_in_slot(bottom, xy, LOOK_AHEAD_BASES),
+        return self._plan_pick(bottom, riders, then=lambda: self.place_in_slot(bottom, xy, LOOK_AHEAD_BASES, join=False),
                                bases=bases)
 
     def grasp_stack(self, action: Action, xy, reached: Command | None = None) -> list[CheckRecord]:

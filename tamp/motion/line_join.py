@@ -33,6 +33,7 @@ from tamp.motion.line_timing import (
     OnLine,
     along_curve,
     fit_line,
+    poly,
     u_limits,
 )
 from tamp.motion.retime import path_deviation
@@ -40,8 +41,11 @@ from tamp.motion.timing import (
     IsValid,
     _as_path,
     _blended_samples,
+    _steps,
+    blended_segments,
     first_invalid_sample,
     unit_profile,
+    unit_trajectory,
     via_velocities,
 )
 from tamp.motion.trajectory import BLENDED, DT, TimedTrajectory
@@ -62,45 +66,66 @@ class LinePart:
     is_valid: IsValid
 
 
-def _line_samples(coef: np.ndarray, pts: np.ndarray, limits: JointLimits, share: float, entry: float,
-                  leaving: bool, dt: float):
-    """(q, dq, ddq) along a line's curve from rest to its end at ``entry`` of its fastest speed
-    (``leaving``: a line before the joint motion), or from its start at that speed to rest."""
-    vel, acc, jerk = u_limits(coef, limits, share)
-    du = entry * vel
-    prof = unit_profile(vel, acc, jerk, dt, v1=du) if leaving else unit_profile(vel, acc, jerk, dt, v0=du)
-    return along_curve(coef, np.vstack([[0.0, 0.0 if leaving else du, 0.0], prof]), pts)
+@dataclass(frozen=True, eq=False)
+class _Candidate:
+    """One way to time the joined motion, solved but not sampled: its duration, each line's
+    profile (``(profile, limits of u, speed at the join)`` or None) and the joint part's segments."""
+
+    duration: float
+    lines: tuple
+    segments: list
+    vias: np.ndarray
+    accs: np.ndarray
 
 
-def _candidates(lines, joint: np.ndarray, limits: JointLimits, dt: float):
-    """Every (duration, (q, dq, ddq), (first, last) sample of the joint part) ruckig can time, fastest
-    first; ``lines``: (dense points, fitted curve) of the line before and after, or (None, None)."""
+def _candidates(lines, joint: np.ndarray, limits: JointLimits, dt: float) -> list[_Candidate]:
+    """Every candidate ruckig can time, fastest first; ``lines``: (dense points, fitted curve) of
+    the line before and after, or (None, None)."""
     out = []
     for share in ACCELERATION_SHARES:
+        bounds = [None if coef is None else u_limits(coef, limits, share) for _, coef in lines]
         for entry in ENTRY_SHARES:
             vias, accs = via_velocities(joint, limits), np.zeros_like(joint)
-            parts = []
+            profiles = []
             try:
-                for k, (pts, coef) in enumerate(lines):
-                    if pts is None:
-                        parts.append(None)
+                for k, ((_, coef), lim) in enumerate(zip(lines, bounds, strict=True)):
+                    if coef is None:
+                        profiles.append(None)
                         continue
-                    leaving = k == 0
-                    q, dq, ddq = _line_samples(coef, pts, limits, share, entry, leaving, dt)
-                    ours, theirs = (0, -1) if leaving else (-1, 0)  # the joint motion starts where the line
-                    vias[ours], accs[ours] = dq[theirs], ddq[theirs]  # before ends, ends where the one after starts
-                    parts.append((q, dq, ddq))
-                mid, _ = _blended_samples(joint, vias, limits, dt, accs)
+                    leaving = k == 0  # the line before leaves its end at du, the one after starts at it
+                    du = entry * lim[0]
+                    prof = unit_trajectory(*lim, dt, v0=0.0 if leaving else du, v1=du if leaving else 0.0)
+                    u, ours = (1.0, 0) if leaving else (0.0, -1)  # the joint motion starts / ends in the line's state
+                    vias[ours] = poly(coef, np.array([u]), 1)[0] * du
+                    accs[ours] = poly(coef, np.array([u]), 2)[0] * du * du
+                    profiles.append((prof, lim, du))
+                segments, _ = blended_segments(joint, vias, limits, dt, accs)
             except (RuntimeError, RuckigError):
                 continue
-            if mid is None:
+            if segments is None:
                 continue
-            before, after = parts
-            pieces = ([before] if before is not None else []) + [mid] + ([after] if after is not None else [])
-            joined = tuple(np.concatenate([pieces[0][i], *(p[i][1:] for p in pieces[1:])]) for i in range(3))
-            first = 0 if before is None else len(before[0]) - 1
-            out.append(((len(joined[0]) - 1) * dt, joined, (first, first + len(mid[0]) - 1)))
-    return sorted(out, key=lambda c: c[0])
+            steps = sum(_steps(p[0], dt) for p in profiles if p is not None) + sum(_steps(t, dt) for t in segments)
+            out.append(_Candidate(steps * dt, tuple(profiles), segments, vias, accs))
+    return sorted(out, key=lambda c: c.duration)
+
+
+def _sampled(c: _Candidate, lines, joint: np.ndarray, limits: JointLimits, dt: float):
+    """(q, dq, ddq) of candidate ``c`` and the (first, last) sample of its joint part."""
+    parts = []
+    for k, ((pts, coef), p) in enumerate(zip(lines, c.lines, strict=True)):
+        if p is None:
+            parts.append(None)
+            continue
+        prof, lim, du = p
+        leaving = k == 0
+        s = unit_profile(*lim, dt, v0=0.0 if leaving else du, v1=du if leaving else 0.0, prof=prof)
+        parts.append(along_curve(coef, np.vstack([[0.0, 0.0 if leaving else du, 0.0], s]), pts))
+    mid, _ = _blended_samples(joint, c.vias, limits, dt, c.accs, c.segments)
+    before, after = parts
+    pieces = [x for x in (before, mid, after) if x is not None]
+    joined = tuple(np.concatenate([pieces[0][i], *(x[i][1:] for x in pieces[1:])]) for i in range(3))
+    first = 0 if before is None else len(before[0]) - 1
+    return joined, (first, first + len(mid[0]) - 1)
 
 
 def _off_line(line: LinePart | None, q: np.ndarray) -> int | None:
@@ -133,11 +158,12 @@ def time_joined(head: LinePart | None, joint: np.ndarray, joint_valid: IsValid, 
         return None, "the motions do not meet"
     lines = [(p, None if p is None else fit_line(p)) for p in pts]
     reason = NONE_TIMED
-    for duration, (q, dq, ddq), (a, b) in _candidates(lines, mid, limits, dt):
-        if duration >= beat - dt / 2:  # the rest are slower still
-            slower = f"joined is not faster ({duration:.3f} s vs {beat:.3f} s)"
+    for c in _candidates(lines, mid, limits, dt):
+        if c.duration >= beat - dt / 2:  # the rest are slower still
+            slower = f"joined is not faster ({c.duration:.3f} s vs {beat:.3f} s)"
             reason = slower if reason == NONE_TIMED else f"{reason}; the rest are not faster"
             break
+        (q, dq, ddq), (a, b) = _sampled(c, lines, mid, limits, dt)
         if (bad := first_violation(q, dq, ddq, limits, dt)) is not None:
             reason = f"joined breaks a limit: {bad.message(dt)}"
             continue

@@ -119,15 +119,21 @@ def _smooth_ramp(n: int) -> np.ndarray:
     return u**3 * (10.0 + u * (-15.0 + 6.0 * u))
 
 
-def unit_profile(v: float, a: float, j: float, dt: float = DT, v0: float = 0.0, v1: float = 0.0) -> np.ndarray:
-    """(n, 3) samples [s, ds, dds] at dt, 2 dt, ..., n dt of a ruckig profile of s from 0 (moving
-    at ``v0``) to 1 (moving at ``v1``; both at rest by default) within velocity ``v``, acceleration
-    ``a`` and jerk ``j``; the last exactly (1, v1, 0)."""
+def unit_trajectory(v: float, a: float, j: float, dt: float = DT, v0: float = 0.0, v1: float = 0.0) -> Trajectory:
+    """The ruckig profile of s from 0 (moving at ``v0``) to 1 (moving at ``v1``; both at rest by
+    default) within velocity ``v``, acceleration ``a`` and jerk ``j`` (:func:`unit_profile` samples it)."""
     inp = InputParameter(1)
     inp.current_position, inp.current_velocity, inp.current_acceleration = [0.0], [float(v0)], [0.0]
     inp.target_position, inp.target_velocity, inp.target_acceleration = [1.0], [float(v1)], [0.0]
     inp.max_velocity, inp.max_acceleration, inp.max_jerk = [v], [a], [j]
-    prof = _solve(inp, 1, dt)
+    return _solve(inp, 1, dt)
+
+
+def unit_profile(v: float, a: float, j: float, dt: float = DT, v0: float = 0.0, v1: float = 0.0,
+                 prof: Trajectory | None = None) -> np.ndarray:
+    """(n, 3) samples [s, ds, dds] at dt, 2 dt, ..., n dt of :func:`unit_trajectory` (``prof``
+    when it was solved already); the last exactly (1, v1, 0)."""
+    prof = unit_trajectory(v, a, j, dt, v0, v1) if prof is None else prof
     n = _steps(prof, dt)
     s = _sample(prof, n, dt)[:, :, 0]
     s[:, 0] += _smooth_ramp(n) * (1.0 - s[-1, 0])  # end exactly at 1 without a step
@@ -184,13 +190,14 @@ def via_velocities(pts: np.ndarray, limits: JointLimits, scale: float = 1.0) -> 
     return vel
 
 
-def _blended_samples(pts: np.ndarray, vias: np.ndarray, limits: JointLimits, dt: float,
-                     accs: np.ndarray | None = None):
-    """Sample multi-DoF ruckig segments through ``pts`` with velocities ``vias`` and accelerations
-    ``accs`` (zero by default)."""
+def blended_segments(pts: np.ndarray, vias: np.ndarray, limits: JointLimits, dt: float,
+                     accs: np.ndarray | None = None) -> tuple[list[Trajectory] | None, str]:
+    """The multi-DoF ruckig segments through ``pts`` with velocities ``vias`` and accelerations
+    ``accs`` (zero by default), or None and why (a segment leaves the position bounds); raises
+    RuntimeError when ruckig times none."""
     dof = limits.dof
     accs = np.zeros_like(vias) if accs is None else accs
-    qs, dqs, ddqs = [pts[:1]], [np.zeros((1, dof))], [np.zeros((1, dof))]
+    out = []
     for i in range(len(pts) - 1):
         inp = InputParameter(dof)
         inp.synchronization = Synchronization.Time
@@ -204,6 +211,22 @@ def _blended_samples(pts: np.ndarray, vias: np.ndarray, limits: JointLimits, dt:
         lo, hi = zip(*((e.min, e.max) for e in traj.position_extrema), strict=True)
         if np.any(np.array(lo) < limits.position_min) or np.any(np.array(hi) > limits.position_max):
             return None, f"segment {i} leaves the position bounds"
+        out.append(traj)
+    return out, ""
+
+
+def _blended_samples(pts: np.ndarray, vias: np.ndarray, limits: JointLimits, dt: float,
+                     accs: np.ndarray | None = None, segments: list[Trajectory] | None = None):
+    """Sample multi-DoF ruckig segments through ``pts`` with velocities ``vias`` and accelerations
+    ``accs`` (zero by default): :func:`blended_segments`, or ``segments`` when solved already."""
+    dof = limits.dof
+    accs = np.zeros_like(vias) if accs is None else accs
+    if segments is None:
+        segments, reason = blended_segments(pts, vias, limits, dt, accs)
+        if segments is None:
+            return None, reason
+    qs, dqs, ddqs = [pts[:1]], [np.zeros((1, dof))], [np.zeros((1, dof))]
+    for i, traj in enumerate(segments):
         n = _steps(traj, dt)
         samples = _sample(traj, n, dt)  # (n, 3, dof)
         # the samples end within ~1e-8 of the target: spread that error over the segment instead of

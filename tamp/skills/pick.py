@@ -5,7 +5,8 @@ is cheap-filtered by IK (pre-grasp, grasp, not on a joint limit, lift) and then 
 inside ``World.saved()``: open, drive (only when the base must move; with the arm where the last
 place left it when that drive is free, else tucked first; without a drive the arm goes straight
 from there), transit to the pre-grasp (the tuck and the transit run during the drive where their
-whole-body sweep is free: tamp.skills.alongside), approach, close, attach, lift. With ``then`` (a callable planning the next command from the lifted state, e.g. the place
+whole-body sweep is free: tamp.skills.alongside; one that is not runs into the approach without
+stopping where that is kept: MotionPlanner.joined), approach, close, attach, lift. With ``then`` (a callable planning the next command from the lifted state, e.g. the place
 that follows), the candidate counts only if that command is feasible too, so a pick never starts
 when its object cannot then be put where the plan wants it; ``then`` runs first (from the lifted
 state set kinematically), and a grasp after which it failed is not tried from other bases. Nothing moves; the world is left as
@@ -29,7 +30,8 @@ from tamp.skills.drive import at_home, tuck
 from tamp.skills.planner import MotionPlanner
 
 Then = Callable[[], "Command | Infeasible"]
-REACH = "reach"  # the phase up to the pre-grasp (open, drive, transit): a drive back to the table may run it
+REACH = "reach"  # the phase up to the pre-grasp (open, drive, transit: a transit joined with the approach is
+# the main phase's): a drive back to the table may run it
 THEN_TRIES = 2  # grasps per family whose follow-on command is searched before the family is dropped
 
 

@@ -10,7 +10,8 @@ place yaws (``yaws``); with friction-held riders only bases where the hand moves
 ``RIDER_TRANSFER`` relative to the base, the yaw that keeps the wrist first; each IK-feasible
 candidate is planned whole inside ``World.saved()``: drive (arm as it is, or tucked when the
 lifted arm would sweep over the table), transfer above the place pose (during the drive where the
-whole-body sweep is free: tamp.skills.alongside), lower, detach, open to the
+whole-body sweep is free: tamp.skills.alongside; one that is not runs into the lowering without
+stopping where that is kept, and a ``lead`` lift into it: MotionPlanner.joined), lower, detach, open to the
 widest free width, retreat back along the approach (in physics: the stack settles meanwhile), settle
 for what is left of SETTLE_S, and (in the cabinet) transit home. The
 drive (and its tuck) are the command's "carry" phase, the tuck home its "home" phase (a drive back
@@ -52,7 +53,8 @@ NEIGHBOUR = "a neighbour within"  # the reason a place candidate too close to an
 
 def place(world, mp: MotionPlanner, target: np.ndarray, support: str, surface: str, *, open_width: float,
           yaws: list[float], free_yaw: bool = False, max_bases: int | None = None,
-          expected_xy: tuple[float, float] | None = None, label: str = "", lead=None) -> Command | Infeasible:
+          expected_xy: tuple[float, float] | None = None, label: str = "", lead=None,
+          join: bool = True) -> Command | Infeasible:
     """Put the held object with its frame at ``target``'s position (4x4; yaw from ``yaws``).
 
     ``support``: what it will rest on (an object id, 'table' or 'cabinet'); ``surface``: where to
@@ -62,7 +64,8 @@ def place(world, mp: MotionPlanner, target: np.ndarray, support: str, surface: s
     that yaw (or, for a rectangle, ``yaws`` nearest first). ``max_bases``: try only
     the first standing poses (a look-ahead from a pick). ``lead``: (the kinematic lift that brought
     the held object to where the robot stands now, not yet run, its checker): the command starts
-    with it, joined with the transfer and the lowering where that is kept (MotionPlanner.joined).
+    with it, joined with the transfer and the lowering where that is kept (MotionPlanner.joined);
+    ``join`` off: no joined motions (a look-ahead that only asks whether a place is feasible).
     """
     if world.grasp is None:
         raise RuntimeError("place(): nothing is held")
@@ -128,7 +131,8 @@ def place(world, mp: MotionPlanner, target: np.ndarray, support: str, surface: s
             with world.saved():
                 world.set_robot(base=base0, arm=arm0, gripper=width0)
                 steps = _plan(world, mp, oid, support, base, q_pre, tcp, open_width, mode, why,
-                              home=surface == "cabinet", above_gap=above_gap, carries=carries, lead=lead)
+                              home=surface == "cabinet", above_gap=above_gap, carries=carries, lead=lead,
+                              join=join)
             if steps is not None:
                 return Command("place", (oid, *riders), tuple(steps), base=np.asarray(base, float),
                                place_pose=obj, support=support, expected_xy=expected_xy)
@@ -137,13 +141,13 @@ def place(world, mp: MotionPlanner, target: np.ndarray, support: str, surface: s
 
 
 def _plan(world, mp: MotionPlanner, oid: str, support: str, base, q_pre, tcp, open_width: float, mode: str,
-          why: Counter, home: bool, above_gap: float, carries: dict, lead=None) -> list | None:
+          why: Counter, home: bool, above_gap: float, carries: dict, lead=None, join: bool = True) -> list | None:
     """The place's steps from the current state, or None (the reason counted in ``why``). ``home``:
     end with the arm tucked (a place in the cabinet, before the drive back); a place on the table
     leaves the arm where it retreated to, and the next skill tucks only if it drives. With riders
     (physics) the transfer keeps ``above_gap`` from other objects and the lowering line
     :data:`LOWER_CLEARANCE`. ``carries``: the carry drives already planned from this start, by
-    standing pose (:func:`_known_carry`); ``lead``: :func:`place`'s."""
+    standing pose (:func:`_known_carry`); ``lead``, ``join``: :func:`place`'s."""
     stage = "drive"
     try:
         steps = _known_carry(world, mp, oid, support, base, mode, carries)
@@ -160,7 +164,7 @@ def _plan(world, mp: MotionPlanner, oid: str, support: str, base, q_pre, tcp, op
         down = mp.arm_line(tcp, lower, "place", f"lower {oid} onto {support}", mode)
         head, head_valid = lead if lead is not None else (None, None)
         joined = lead_in = None
-        if steps[-1] is transfer and not physics:  # not run during the drive: no stop above the place
+        if join and steps[-1] is transfer and not physics:  # not run during the drive: no stop above the place
             lead_in = None if head is None else mp.joined(head, head_valid, transfer, above, down, lower, "place")
             joined = lead_in or mp.joined(None, None, transfer, above, down, lower, "place")
         steps[-1:] = [joined] if joined is not None else [steps[-1], down]
