@@ -22,8 +22,9 @@ from tamp.motion.limit_check import first_violation
 from tamp.motion.trajectory import BLENDED, DT, STOP_AT_WAYPOINTS, TimedTrajectory
 from tamp.motion.trajectory_file import LoadedTrajectory
 
-SLOW_MOTION_MARGINS = (1.0, 0.98, 0.95)  # of the speed scale a slow-motion replay tries (the resampling's
-# rounding can take a curve timed at the full limits a hair past the scaled ones)
+SLOW_MOTION_MARGINS = (1.0, 0.98, 0.95, 0.9)  # of the speed scale a slow-motion replay tries (the resampling's
+# rounding can take a curve timed at the full limits a hair past the scaled ones: a lift, transfer and
+# lowering joined into one motion, replayed at 0.25, broke the jerk limit by 0.6 % at 0.95)
 PATH_TOLERANCE = 1e-3  # rad (or m), Euclidean over the joints: how far a re-timed blend may leave the simulated one
 
 
@@ -101,32 +102,39 @@ def slow_motion(q: np.ndarray, dq: np.ndarray, ddq: np.ndarray, speed: float, dt
     return q_new, dq_new, ddq_new
 
 
-def _blend(traj: LoadedTrajectory, wps: np.ndarray, limits: JointLimits, speed: float):
+def _blend(traj: LoadedTrajectory, wps: np.ndarray, limits: JointLimits, speed: float, uniform: bool = True):
     """The run's blend re-solved at ``limits`` with its via velocities x ``speed``; (q, dq, ddq) or a reason.
     A curve that does not pass through its interior waypoints (a Cartesian line timed along the
-    line, tamp.motion.line_timing) is first replayed slower as it is (:func:`slow_motion`), where
-    that keeps the limits."""
+    line, tamp.motion.line_timing), or whose re-solved blend leaves it (a motion joined with its
+    lines, tamp.motion.line_join, that passes through a short line's few waypoints but is no
+    blend of straight segments between them; only when the accelerations scale as the speed
+    squared, ``uniform``), is replayed slower as it is (:func:`slow_motion`), where that keeps the
+    limits."""
     from tamp.motion.timing import _blended_samples, time_blended
 
     vias = _run_vias(traj, wps)
-    for margin in SLOW_MOTION_MARGINS if vias is None and speed <= 1.0 else ():
+    sampled, reason = None, ""
+    if vias is not None:
+        try:
+            sampled, reason = _blended_samples(wps, vias * speed, limits, DT)
+        except RuntimeError as exc:
+            sampled, reason = None, str(exc)
+        if sampled is not None and (bad := first_violation(*sampled, limits, DT)) is not None:
+            sampled, reason = None, f"blend breaks a limit: {bad.message(DT)}"
+        if not uniform or (sampled is not None and path_deviation(sampled[0], traj.q) <= PATH_TOLERANCE):
+            return sampled, reason
+    for margin in SLOW_MOTION_MARGINS if speed <= 1.0 else ():
         slowed = slow_motion(traj.q, traj.dq, traj.ddq, speed * margin)
         if first_violation(*slowed, limits, DT) is None:
             return slowed, ""
     if vias is None:  # not the executor's blend through these waypoints: blend afresh
         fresh = time_blended(wps, limits)
         return ((fresh.q, fresh.dq, fresh.ddq), "") if fresh.timing == BLENDED else (None, fresh.note)
-    try:
-        sampled, reason = _blended_samples(wps, vias * speed, limits, DT)
-    except RuntimeError as exc:
-        return None, str(exc)
-    if sampled is not None and (bad := first_violation(*sampled, limits, DT)) is not None:
-        return None, f"blend breaks a limit: {bad.message(DT)}"
     return sampled, reason
 
 
 def _timed(traj: LoadedTrajectory, wps: np.ndarray, timing: str, limits: JointLimits,
-           speed: float = 1.0) -> TimedTrajectory:
+           speed: float = 1.0, uniform: bool = True) -> TimedTrajectory:
     """The planned path timed at ``limits`` the way ``timing`` says (a blend only within PATH_TOLERANCE)."""
     from tamp.motion.timing import time_stop_at_waypoints
 
@@ -135,7 +143,7 @@ def _timed(traj: LoadedTrajectory, wps: np.ndarray, timing: str, limits: JointLi
     stop = time_stop_at_waypoints(wps, limits)
     if timing == STOP_AT_WAYPOINTS or len(wps) <= 2:
         return TimedTrajectory(stop.q, stop.dq, stop.ddq, DT, timing, "", wps, timing)
-    sampled, note = _blend(traj, wps, limits, speed)
+    sampled, note = _blend(traj, wps, limits, speed, uniform)
     if sampled is None:
         note = f"re-timed with stops: {note}"
     elif (dev := path_deviation(sampled[0], traj.q)) > PATH_TOLERANCE:
@@ -199,7 +207,7 @@ def retime(traj: LoadedTrajectory, timing: str, robot: JointLimits, speed_scale:
     accel = speed_scale**2 if accel_scale is None else accel_scale
     limits = robot.scaled(speed_scale * k, accel * k * k) if k < 1.0 or accel_scale is not None \
         else robot.scaled(speed_scale * k)
-    out = _timed(traj, wps, timing, limits, speed_scale * k)
+    out = _timed(traj, wps, timing, limits, speed_scale * k, uniform=accel_scale is None)
     if k < 1.0 or from_header:
         note = (f"slowed x{k:.3f} in the run; scaled from that" if k < 1.0 else
                 "timed in the run within the slowed limits its header records; scaled from them")

@@ -11,6 +11,7 @@ import pytest
 
 import tamp.cli
 from robots.config import base_limits
+from tamp.motion.retime import SLOW_MOTION_MARGINS
 from tamp.motion.run_check import check_run
 from tamp.motion.trajectory_file import read_trajectory_file
 
@@ -43,8 +44,10 @@ def test_quarter_speed_is_four_times_longer_and_passes_the_checker(exported_run,
         if "re-timed with stops" in a["fallback_reason"]:  # a blend that could not be kept: never faster
             assert a["duration"] >= 4 * b["duration"] - 0.004 * segments, a["json"]
             continue
-        # the same motion in slow motion: 4x, up to 4x the 1 ms rounding of each original segment
-        assert a["duration"] == pytest.approx(4 * b["duration"], abs=0.004 * segments + 1e-9), a["json"]
+        # the same motion in slow motion: 4x, up to 4x the 1 ms rounding of each original segment (a
+        # curve replayed as it is may take one of the slow-motion margins: retime.SLOW_MOTION_MARGINS)
+        low = 4 * b["duration"] - 0.004 * segments - 1e-9
+        assert low <= a["duration"] <= 4 * b["duration"] / min(SLOW_MOTION_MARGINS) + 0.004 * segments, a["json"]
         assert a["speed_scale"] == 0.25 and a["accel_scale"] == 0.0625
     for f in quarter.glob("0*.json"):  # the scaled limits hold at every sample, not just the robot's
         traj = read_trajectory_file(f)

@@ -112,3 +112,20 @@ def test_join_lines_joins_planned_motions_and_puts_the_checker_back(panda_box):
     assert joined.trajectory.duration < transfer.trajectory.duration + lower.trajectory.duration
     assert np.allclose(check.current_state(), panda_box.ready)  # the checker's robot is where it was
     assert joined.plan_s == pytest.approx(transfer.plan_s + lower.plan_s)
+
+
+@pytest.mark.parametrize("speed", [0.5, 0.25])
+def test_an_exported_joined_motion_replays_slower_as_the_same_curve(panda_box, tmp_path, speed):
+    from tamp.motion.export import MotionSegment, export_motion
+    from tamp.motion.retime import PATH_TOLERANCE, path_deviation, retime
+    from tamp.motion.trajectory_file import read_trajectory_file
+
+    head, joint, tail, parts = _lift_move_lower(panda_box)
+    traj, why = time_joined(head, joint, panda_box.checker(), tail, LIM, sum(p.duration for p in parts))
+    assert traj is not None, why
+    export_motion([MotionSegment("approach", traj, LIM)], tmp_path)
+    out, slow = retime(read_trajectory_file(tmp_path / "000_approach.json"), "blended", LIM, speed)
+    assert out.timing == BLENDED and "stops" not in out.note
+    assert path_deviation(out.q, traj.q) < PATH_TOLERANCE
+    assert traj.duration / speed - 0.01 <= out.duration <= traj.duration / speed / 0.9 + 0.01
+    assert first_violation(out.q, out.dq, out.ddq, slow, out.dt) is None

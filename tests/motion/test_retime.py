@@ -115,3 +115,29 @@ def test_slow_motion_is_the_same_curve_within_the_scaled_limits():
         assert len(q) - 1 == int(np.ceil((traj.samples - 1) / (speed * kept) - 1e-9))
         assert np.array_equal(q[[0, -1]], traj.q[[0, -1]]) and not dq[[0, -1]].any()
         assert path_deviation(q, traj.q) < 1e-6
+
+
+def test_a_curve_through_its_waypoints_that_no_blend_reproduces_replays_slower_as_it_is(tmp_path):
+    """A motion that passes its interior waypoint but is no blend of straight segments (a joined
+    motion through a short line's waypoint, tamp.motion.line_join): re-solving a blend through the
+    waypoint leaves it, so it is replayed as it is, slower (with accelerations x S^2), and with
+    another acceleration scale it falls back to the segments."""
+    from tamp.motion.line_timing import along_curve, fit_line
+    from tamp.motion.timing import unit_profile
+    from tamp.motion.trajectory import BLENDED, TimedTrajectory
+
+    u = np.linspace(0.0, 1.0, 21)[:, None]
+    arc = PATH[0] + np.outer(np.sin(np.pi * u[:, 0] / 2), PATH[2] - PATH[0]) + 0.3 * u * (1 - u)  # a bent curve
+    coef = fit_line(arc)
+    q, dq, ddq = along_curve(coef, np.vstack([[0.0, 0.0, 0.0], unit_profile(1.0, 4.0, 40.0)]), arc)
+    mid = q[len(q) // 2]
+    curve = TimedTrajectory(q, dq, ddq, 0.001, BLENDED, "", np.stack([q[0], mid, q[-1]]), BLENDED)
+    export_motion([MotionSegment("approach", curve, LIM)], tmp_path, formats=("json",))
+    traj = read_trajectory_file(tmp_path / "000_approach.json")
+    out, slow = retime(traj, "blended", LIM, 0.5)
+    assert out.timing == "blended" and not out.note
+    assert path_deviation(out.q, curve.q) < 1e-5  # the same curve
+    assert 2 * curve.duration - 0.002 <= out.duration <= 2 * curve.duration / 0.9 + 0.002
+    assert first_violation(out.q, out.dq, out.ddq, slow, out.dt) is None
+    out, other = retime(traj, "blended", LIM, 0.5, 1.0)  # not a uniform slow-down: the segments
+    assert out.timing == "stop_at_waypoints" and "leaves the simulated one" in out.note
