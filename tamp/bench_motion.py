@@ -188,6 +188,7 @@ def _pick_and_place(world, q, limits, blimits, planner, time_limit, records, exp
     stage[0] = f"drive to {oid}"
 
     mp = MotionPlanner(world, planner=planner, time_limit=time_limit)
+    mp.join_lines = False  # each stage (transit, approach, lift, ...) measured on its own
     cmd = pick(world, mp, oid)  # the pick skill: tamp run's own
     if not cmd:
         raise _outcome(cmd)

@@ -32,10 +32,11 @@ from tamp.execution.checks import rest_record, rider_poses, stack_intact_records
 from tamp.execution.motion_steps import ExecutionError, StepRunner
 from tamp.execution.report import CheckRecord
 from tamp.grasps import place_on_object, place_on_surface
+from tamp.motion.planning import IsValid
 from tamp.skills import Command, Infeasible, MotionPlanner, drive, pick, place
 from tamp.skills.candidates import aligned_yaws, base_candidates, shared_bases
 from tamp.skills.command import KINEMATIC, Motion
-from tamp.skills.pick import REACH
+from tamp.skills.pick import REACH, lift_checker
 from tamp.skills.place import CARRY, HOME, NEIGHBOUR
 from tamp.task_plan import Action
 
@@ -74,8 +75,8 @@ class ActionExecutor:
             return aligned_yaws(reference, 8), True
         return aligned_yaws(reference, 4), False
 
-    def place_on(self, oid: str, below: str, max_bases: int | None = None, lead=None,
-                 join: bool = True) -> Command | Infeasible:
+    def place_on(self, oid: str, below: str, max_bases: int | None = None,
+                 lead: tuple[Motion, IsValid] | None = None, join: bool = True) -> Command | Infeasible:
         """The command putting the held ``oid`` centred on ``below`` (from the state now; ``lead``,
         ``join``: tamp.skills.place.place's)."""
         w = self.world
@@ -102,13 +103,14 @@ class ActionExecutor:
                 return cmd if cmd else first
         return first
 
-    def place_back(self, oid: str) -> Command | Infeasible:
-        """The command putting the held ``oid`` back where it stood at the start of the run."""
+    def place_back(self, oid: str, join: bool = True) -> Command | Infeasible:
+        """The command putting the held ``oid`` back where it stood at the start of the run
+        (``join``: tamp.skills.place.place's)."""
         o = self.origin[oid]
         target = place_on_surface(o[0, 3], o[1, 3], self.world.layout.table.height)
         yaws = [yaw_of(o), *aligned_yaws(yaw_of(o), 4)[1:]]
         return place(self.world, self.mp, target, "table", "table", open_width=self.open_width, yaws=yaws,
-                     label="back on the table")
+                     label="back on the table", join=join)
 
     # --- running commands ---------------------------------------------------------------------
     def _plan_pick(self, oid: str, riders=(), support: str = "table", then=None, bases=None) -> Command | Infeasible:
@@ -117,11 +119,11 @@ class ActionExecutor:
                     grasp_filter=(lambda g: g.name not in avoid) if avoid else None)
 
     def _pick(self, kind: str, oid: str, riders=(), support: str = "table", then=None, bases=None,
-              reached: Command | None = None, hold_lift: bool = False) -> Motion | None:
+              reached: Command | None = None, hold_lift: bool = False) -> tuple[Command, Motion | None]:
         """Plan and execute a pick; ``reached``: a pick of ``oid`` whose reach phase already ran (the
-        drive back to the table ran it), of which only the rest is executed. ``hold_lift``: a
-        kinematic lift that ends the pick is not run but returned (the place that follows starts
-        with it); else None."""
+        drive back to the table ran it), of which only the rest is executed. Returns the command
+        and, with ``hold_lift``, the kinematic lift that ends it, not run (the place that follows
+        starts with it), else None."""
         if reached is not None:
             cmd, phase = reached, MAIN
         else:
@@ -133,7 +135,7 @@ class ActionExecutor:
             and last.phase == MAIN else None
         self.steps.execute(replace(cmd, steps=cmd.steps[:-1]) if lift is not None else cmd, phase)
         self.open_width, self.held_grasp = cmd.grasp.width, cmd.grasp.name
-        return lift
+        return cmd, lift
 
     def _put_down(self, cmd: Command, phase: str | tuple[str, ...] | None = None) -> list[CheckRecord]:
         """Execute a place command (or its non-carry part) and check the rest of everything released."""
@@ -170,12 +172,12 @@ class ActionExecutor:
         reached = self._start_pick(action) if reached is None else reached
         if not reached:
             raise SkillFailure("stack", reached)
-        lift = self._pick("stack", oid, reached=reached, hold_lift=True)
+        picked, lift = self._pick("stack", oid, reached=reached, hold_lift=True)
         w = self.world
         if lift is None:
             cmd = self.place_on(oid, below)  # from the measured grasp
         else:  # planned from the lift's end, starting with the lift (joined with the transfer where kept)
-            lifting = self.mp.checker(allowed=[(oid, "table"), ("robot", oid)])  # the lift's (_stack_pick's support)
+            lifting = lift_checker(self.mp, oid, picked.support)
             with w.saved():
                 w.set_robot(arm=lift.motion.trajectory.q[-1])
                 cmd = self.place_on(oid, below, lead=(lift, lifting))
@@ -278,7 +280,7 @@ class ActionExecutor:
 
     def unstack(self, top: str, below: str) -> list[CheckRecord]:
         """Take ``top`` off ``below`` and put it back where it stood at the start."""
-        self._pick("unstack", top, support=below, then=lambda: self.place_back(top))
+        self._pick("unstack", top, support=below, then=lambda: self.place_back(top, join=False))
         return self.put_back(top)
 
     def can_pick(self, oid: str) -> Command | Infeasible:

@@ -53,6 +53,11 @@ from tamp.motion.trajectory import BLENDED, DT, TimedTrajectory
 ENTRY_SHARES = (0.8, 0.6, 0.4, 0.2)  # of a line's fastest arc-length speed, the speeds at its join
 ACCELERATION_SHARES = SHARES[1:]  # of the lines' acceleration and jerk limits (the rest for the curves' bends)
 NONE_TIMED = "ruckig times no speed at the joins"
+OVERSHOOT = 1e-9  # of a line: how far its profile may pass an end (a profile that runs back is refused)
+
+
+class _Overshoot(Exception):
+    """A line's profile would pass the line's end and come back."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -95,12 +100,15 @@ def _candidates(lines, joint: np.ndarray, limits: JointLimits, dt: float) -> lis
                     leaving = k == 0  # the line before leaves its end at du, the one after starts at it
                     du = entry * lim[0]
                     prof = unit_trajectory(*lim, dt, v0=0.0 if leaving else du, v1=du if leaving else 0.0)
+                    ext = prof.position_extrema[0]
+                    if ext.min < -OVERSHOOT or ext.max > 1.0 + OVERSHOOT:
+                        raise _Overshoot  # the speed cannot be reached (or braked) on the line: it would run back
                     u, ours = (1.0, 0) if leaving else (0.0, -1)  # the joint motion starts / ends in the line's state
                     vias[ours] = poly(coef, np.array([u]), 1)[0] * du
                     accs[ours] = poly(coef, np.array([u]), 2)[0] * du * du
                     profiles.append((prof, lim, du))
                 segments, _ = blended_segments(joint, vias, limits, dt, accs)
-            except (RuntimeError, RuckigError):
+            except (RuntimeError, RuckigError, _Overshoot):
                 continue
             if segments is None:
                 continue

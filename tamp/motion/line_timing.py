@@ -97,7 +97,7 @@ def u_limits(coef: np.ndarray, limits: JointLimits, share: float) -> tuple[float
     return vel, acc, jerk
 
 
-def along_curve(coef: np.ndarray, prof: np.ndarray, pts: np.ndarray):
+def along_curve(coef: np.ndarray, prof: np.ndarray, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(q, dq, ddq) of the polynomial path at the profile's samples, the ends exactly the points'."""
     u, du, ddu = prof[:, 0], prof[:, 1], prof[:, 2]
     q = poly(coef, u, 0)

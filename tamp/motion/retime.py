@@ -13,6 +13,8 @@ motion (:func:`slow_motion`) where the scaled limits hold.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from scipy.spatial import cKDTree
 
@@ -207,7 +209,8 @@ def retime(traj: LoadedTrajectory, timing: str, robot: JointLimits, speed_scale:
     accel = speed_scale**2 if accel_scale is None else accel_scale
     limits = robot.scaled(speed_scale * k, accel * k * k) if k < 1.0 or accel_scale is not None \
         else robot.scaled(speed_scale * k)
-    out = _timed(traj, wps, timing, limits, speed_scale * k, uniform=accel_scale is None)
+    uniform = accel_scale is None or math.isclose(accel_scale, speed_scale**2, rel_tol=1e-9)
+    out = _timed(traj, wps, timing, limits, speed_scale * k, uniform=uniform)
     if k < 1.0 or from_header:
         note = (f"slowed x{k:.3f} in the run; scaled from that" if k < 1.0 else
                 "timed in the run within the slowed limits its header records; scaled from them")

@@ -114,6 +114,11 @@ def pick(world, mp: MotionPlanner, object_id: str, *, riders: tuple[str, ...] = 
                       (object_id, *riders), tuple(sorted(why.items())))
 
 
+def lift_checker(mp: MotionPlanner, oid: str, support: str):
+    """The lift's collision checker once ``oid`` is grasped: it may touch ``support`` and the hand."""
+    return mp.checker(allowed=[(oid, support), ("robot", oid)])
+
+
 def _family(g: Grasp) -> str:
     """The grasp's family: rim, chord45, ..., handle, knob, corner."""
     return g.name.rsplit("_", 1)[0]
@@ -125,7 +130,7 @@ def _look_ahead(world, mp: MotionPlanner, oid: str, riders, support: str, base, 
         world.set_robot(base=base, arm=q_grasp, gripper=g.hold_width)
         world.attach(oid, riders=list(riders))
         grasped = world.robot.tcp_transform()
-        lift = mp.checker(allowed=[(oid, support), ("robot", oid)])
+        lift = lift_checker(mp, oid, support)
         for dz in (LIFT, LIFT / 2):
             try:
                 mp.arm_line(lifted(grasped, dz), lift, "retreat", "lift")
@@ -184,7 +189,7 @@ def _plan(world, mp: MotionPlanner, oid: str, riders, support: str, base, g, q_p
         steps.append(Attach(oid, tuple(riders)))
         stage = "lift"
         mode = PHYSICS if riders else KINEMATIC
-        lift = mp.checker(allowed=[(oid, support), ("robot", oid)])
+        lift = lift_checker(mp, oid, support)
         grasped = world.robot.tcp_transform()
         q_grasped = world.robot.arm_q()
         try:

@@ -26,10 +26,19 @@ import numpy as np
 
 from robots.kinematics import rot_z, shoulder_distance, transform, yaw_of
 from tamp.grasps import APPROACH_DISTANCE, RELEASE_MIN_OPENING
-from tamp.motion.planning import PlanningFailure
+from tamp.motion.planning import IsValid, PlanningFailure
 from tamp.skills.alongside import run_alongside
 from tamp.skills.candidates import LIFT, REACH, base_candidates, lifted, unique
-from tamp.skills.command import KINEMATIC, PHYSICS, Command, Detach, Infeasible, Open, Settle
+from tamp.skills.command import (
+    KINEMATIC,
+    PHYSICS,
+    Command,
+    Detach,
+    Infeasible,
+    Motion,
+    Open,
+    Settle,
+)
 from tamp.skills.drive import tuck
 from tamp.skills.planner import SAMPLE_ATTEMPTS, MotionPlanner
 
@@ -53,8 +62,8 @@ NEIGHBOUR = "a neighbour within"  # the reason a place candidate too close to an
 
 def place(world, mp: MotionPlanner, target: np.ndarray, support: str, surface: str, *, open_width: float,
           yaws: list[float], free_yaw: bool = False, max_bases: int | None = None,
-          expected_xy: tuple[float, float] | None = None, label: str = "", lead=None,
-          join: bool = True) -> Command | Infeasible:
+          expected_xy: tuple[float, float] | None = None, label: str = "",
+          lead: tuple[Motion, IsValid] | None = None, join: bool = True) -> Command | Infeasible:
     """Put the held object with its frame at ``target``'s position (4x4; yaw from ``yaws``).
 
     ``support``: what it will rest on (an object id, 'table' or 'cabinet'); ``surface``: where to
@@ -65,7 +74,8 @@ def place(world, mp: MotionPlanner, target: np.ndarray, support: str, surface: s
     the first standing poses (a look-ahead from a pick). ``lead``: (the kinematic lift that brought
     the held object to where the robot stands now, not yet run, its checker): the command starts
     with it, joined with the transfer and the lowering where that is kept (MotionPlanner.joined);
-    ``join`` off: no joined motions (a look-ahead that only asks whether a place is feasible).
+    ``join`` off: no joined motions (a look-ahead that only asks whether a place is feasible). The
+    lift runs first and on its own when the place drives first.
     """
     if world.grasp is None:
         raise RuntimeError("place(): nothing is held")
@@ -141,7 +151,8 @@ def place(world, mp: MotionPlanner, target: np.ndarray, support: str, surface: s
 
 
 def _plan(world, mp: MotionPlanner, oid: str, support: str, base, q_pre, tcp, open_width: float, mode: str,
-          why: Counter, home: bool, above_gap: float, carries: dict, lead=None, join: bool = True) -> list | None:
+          why: Counter, home: bool, above_gap: float, carries: dict, lead: tuple[Motion, IsValid] | None = None,
+          join: bool = True) -> list | None:
     """The place's steps from the current state, or None (the reason counted in ``why``). ``home``:
     end with the arm tucked (a place in the cabinet, before the drive back); a place on the table
     leaves the arm where it retreated to, and the next skill tucks only if it drives. With riders
@@ -165,7 +176,9 @@ def _plan(world, mp: MotionPlanner, oid: str, support: str, base, q_pre, tcp, op
         head, head_valid = lead if lead is not None else (None, None)
         joined = lead_in = None
         if join and steps[-1] is transfer and not physics:  # not run during the drive: no stop above the place
-            lead_in = None if head is None else mp.joined(head, head_valid, transfer, above, down, lower, "place")
+            # the lift only where nothing (a carry) comes between it and the transfer
+            first = len(steps) == 1 and head is not None
+            lead_in = mp.joined(head, head_valid, transfer, above, down, lower, "place") if first else None
             joined = lead_in or mp.joined(None, None, transfer, above, down, lower, "place")
         steps[-1:] = [joined] if joined is not None else [steps[-1], down]
         if head is not None and lead_in is None:

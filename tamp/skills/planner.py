@@ -18,7 +18,7 @@ from tamp.motion.pipeline import (
     plan_timed_cartesian_motion,
     plan_timed_joint_motion,
 )
-from tamp.motion.planning import PlanningFailure
+from tamp.motion.planning import IsValid, PlanningFailure
 from tamp.motion.world_kinematics import WorldKinematics
 from tamp.skills.command import KINEMATIC, PHYSICS, Motion
 from tamp.skills.routes import table_routes
@@ -46,6 +46,7 @@ class MotionPlanner:
         self.world, self.planner, self.time_limit = world, planner, time_limit
         self.limits, self.base_limits = world.config.arm, world.config.base  # the world's robot config
         self.friction_limited = True  # carrying drives keep the stack within its friction limit
+        self.join_lines = True  # joint motions run into and out of their lines without stops (joined)
         self.kinematics = WorldKinematics(world)
         self.routes = table_routes(world)  # drives round the table (tamp.skills.routes)
         t, c = world.layout.table, world.layout.cabinet
@@ -91,12 +92,15 @@ class MotionPlanner:
         self.world.set_robot(arm=m.trajectory.q[-1])
         return Motion("arm", kind, m, label, mode, phase)
 
-    def joined(self, head: Motion | None, head_valid, joint: Motion, joint_valid, tail: Motion | None, tail_valid,
-               kind: str, phase: str = "main") -> Motion | None:
+    def joined(self, head: Motion | None, head_valid: IsValid | None, joint: Motion, joint_valid: IsValid,
+               tail: Motion | None, tail_valid: IsValid | None, kind: str, phase: str = "main") -> Motion | None:
         """The kinematic line ``head`` (or None), arm motion ``joint`` and line ``tail`` (or None),
         planned one after another with the checkers given, as one motion that runs from one into
         the next without stopping (tamp.motion.pipeline.join_lines), labelled with all of them; or
-        None where that is not kept (then they run as they are). The robot stays where it is."""
+        None where that is not kept or ``join_lines`` is off (then they run as they are). The robot
+        stays where it is."""
+        if not self.join_lines:
+            return None
         parts = [m for m in (head, joint, tail) if m is not None]
         if any(m.group != "arm" or m.mode != KINEMATIC for m in parts):
             raise ValueError("joined: kinematic arm motions only")

@@ -70,9 +70,13 @@ def test_the_joined_motion_runs_through_without_stopping_and_stays_on_its_lines(
         assert np.linalg.norm(traj.q[k] - q_join) < 1e-9 and np.linalg.norm(traj.dq[k]) > 0.1
     k_in = int(np.argmin(np.linalg.norm(traj.q - joint[-1], axis=1)))
     assert all(tail.on_line(q) for q in traj.q[k_in:])  # every sample of the lowering on its line
+    heights = np.array([panda_box.fk(q)[2, 3] for q in traj.q[k_in:]])
+    assert np.all(np.diff(heights) <= 1e-9)  # down the line without running back
     if with_head:
         k_out = int(np.argmin(np.linalg.norm(traj.q - joint[0], axis=1)))
         assert all(head.on_line(q) for q in traj.q[:k_out + 1])
+        heights = np.array([panda_box.fk(q)[2, 3] for q in traj.q[:k_out + 1]])
+        assert np.all(np.diff(heights) >= -1e-9)  # up the line
     assert np.allclose(traj.waypoints[0], start) and np.allclose(traj.waypoints[-1], tail.dense[-1])
 
 

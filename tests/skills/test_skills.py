@@ -1,6 +1,7 @@
 """Skills plan a whole command before anything moves; an infeasible one leaves the world exactly as it was."""
 
 import copy
+import sys
 from dataclasses import replace
 
 import numpy as np
@@ -523,3 +524,42 @@ def test_skipping_spent_grasps_returns_the_command_a_search_without_them_returns
     assert skipped and alone
     assert skipped.grasp.name == alone.grasp.name and np.array_equal(skipped.base, alone.base)
     assert not skipped.grasp.name.startswith(first)
+
+
+def test_a_lift_given_to_a_place_that_drives_first_runs_on_its_own_before_the_drive(far_world, monkeypatch):
+    """A stack's lift handed to its place (``lead``) is joined with the transfer only where nothing
+    comes between them; where the place drives first (and the transfer does not run during the
+    drive) the command starts with the lift, then drives, and every motion starts where the one
+    before it ended."""
+    from tamp.execution.motion_steps import StepRunner as Runner
+    from tamp.grasps import place_on_surface
+    from tamp.skills.pick import lift_checker
+
+    world = far_world
+    snap = world.snapshot()
+    mp = MotionPlanner(world)
+    try:
+        cmd = pick(world, mp, "saucer_0")
+        assert cmd, cmd
+        lift = cmd.steps[-1]
+        Runner(world).execute(replace(cmd, steps=cmd.steps[:-1]))  # grasped, not lifted
+        skill = sys.modules["tamp.skills.place"]  # (the package's ``place`` is the function)
+        monkeypatch.setattr(skill, "run_alongside", lambda w, steps, **k: steps)  # no transfer during a drive
+        lifting = lift_checker(mp, "saucer_0", "table")
+        with world.saved():
+            world.set_robot(arm=lift.motion.trajectory.q[-1])
+            target = place_on_surface(1.2, -0.85, world.layout.table.height)  # 1.5 m along the edge: a drive
+            placed = place(world, mp, target, "table", "table", open_width=cmd.grasp.width, yaws=[0.0, np.pi / 2],
+                           lead=(lift, lifting))
+        assert placed, placed.message()
+        motions = placed.motions()
+        assert motions[0] is lift and any(m.group == "base" for m in motions)
+        assert not any(m.label.startswith("lift") for m in motions[1:])
+        ends = {"arm": lift.motion.trajectory.q[0], "base": world.robot.base_pose()}
+        for m in motions:  # one continuous program: no gap where a motion would have to jump
+            np.testing.assert_allclose(m.motion.trajectory.q[0], ends[m.group], atol=1e-6)
+            ends[m.group] = m.motion.trajectory.q[-1]
+    finally:
+        if world.grasp is not None:
+            world.detach()
+        world.restore(snap)
