@@ -43,6 +43,7 @@ from tamp.skills.drive import tuck
 from tamp.skills.planner import SAMPLE_ATTEMPTS, MotionPlanner
 
 SETTLE_S = 0.4  # s of physics after each release, the retreat's included
+RELEASE_OPENING = 0.012  # m past the holding width a release opens to at most: 6 mm clear on each side
 SETTLE_STEP = 1e-3  # s: a remainder shorter than this is not settled on its own
 MATCHED_BACKOFFS = (0.0, 0.05, 0.10, 0.15, 0.20, 0.30)  # m: the matched base, then stepped back from the furniture
 RIDER_TRANSFER = 0.6  # m: with riders on board, the farthest the hand may move relative to the base (its timing keeps them: MotionPlanner._rider_timed)
@@ -295,11 +296,15 @@ def _to(support: str) -> str:
 
 
 def release_width(world, oid: str, open_width: float) -> float:
-    """The widest opening (up to ``open_width``) at which the fingers touch nothing but ``oid``."""
+    """The widest opening up to :data:`RELEASE_OPENING` past the holding width (and up to
+    ``open_width``) at which the fingers touch nothing but ``oid``: the hand backs straight out
+    along its approach, so the fingers need to clear the object, not to open as wide as they
+    approached (the Franka Hand opens at 0.1 m/s: a 27 mm opening took 0.32 s)."""
     from tamp.motion.world_adapter import is_collision_free
 
     now = world.robot.gripper_width()
-    widths = np.linspace(open_width, min(now + RELEASE_MIN_OPENING, open_width), 6)
+    widest = min(open_width, now + RELEASE_OPENING)
+    widths = np.linspace(widest, min(now + RELEASE_MIN_OPENING, widest), 6)
     try:
         for width in widths:
             if is_collision_free(world, gripper=float(width), ignore=[oid]):
