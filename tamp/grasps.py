@@ -42,6 +42,8 @@ APPROACH_DISTANCE = 0.08  # m: pre-grasp offset back along the approach
 FINGER_PAD_GAP = 0.0022  # m: the fingers' collision pads stand this much closer together than the
 # gripper's width reading (the URDF's finger.obj, 1.1 mm each), so they touch an object of width w at a reading of w + 2.2 mm
 RELEASE_MIN_OPENING = 0.006  # m: a release opens at least this far past the holding width (touching or not)
+RELEASE_OPENING = 0.012  # m past the holding width a release opens to at most: 6 mm clear on each side
+# (the hand backs straight out along its approach; the approach's own opening took 0.32 s to reopen)
 RIM_ANGLES = 8
 CHORD = 0.056  # m: a chord pinch's contact width across the rim's outer edge
 CHORD_TIP = 0.008  # m: where the fingertips touch, past the TCP along the approach

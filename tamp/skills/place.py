@@ -25,7 +25,7 @@ from collections import Counter
 import numpy as np
 
 from robots.kinematics import rot_z, shoulder_distance, transform, yaw_of
-from tamp.grasps import APPROACH_DISTANCE, RELEASE_MIN_OPENING
+from tamp.grasps import APPROACH_DISTANCE, RELEASE_MIN_OPENING, RELEASE_OPENING
 from tamp.motion.planning import IsValid, PlanningFailure
 from tamp.skills.alongside import run_alongside
 from tamp.skills.candidates import LIFT, REACH, base_candidates, lifted, unique
@@ -43,7 +43,6 @@ from tamp.skills.drive import tuck
 from tamp.skills.planner import SAMPLE_ATTEMPTS, MotionPlanner
 
 SETTLE_S = 0.4  # s of physics after each release, the retreat's included
-RELEASE_OPENING = 0.012  # m past the holding width a release opens to at most: 6 mm clear on each side
 SETTLE_STEP = 1e-3  # s: a remainder shorter than this is not settled on its own
 MATCHED_BACKOFFS = (0.0, 0.05, 0.10, 0.15, 0.20, 0.30)  # m: the matched base, then stepped back from the furniture
 RIDER_TRANSFER = 0.6  # m: with riders on board, the farthest the hand may move relative to the base (its timing keeps them: MotionPlanner._rider_timed)
@@ -69,7 +68,7 @@ def place(world, mp: MotionPlanner, target: np.ndarray, support: str, surface: s
 
     ``support``: what it will rest on (an object id, 'table' or 'cabinet'); ``surface``: where to
     stand ('table' or 'cabinet'); ``open_width``: the grasp's opening width (the release opens up
-    to it). ``free_yaw`` (a round object): each base first tries the yaw that keeps the object as
+    to it, and at most RELEASE_OPENING past the holding width: :func:`release_width`). ``free_yaw`` (a round object): each base first tries the yaw that keeps the object as
     it is relative to the base (the wrist need not turn), then ``yaws``; with riders on board only
     that yaw (or, for a rectangle, ``yaws`` nearest first). ``max_bases``: try only
     the first standing poses (a look-ahead from a pick). ``lead``: (the kinematic lift that brought

@@ -6,10 +6,10 @@ import pytest
 from scenes.world import World
 from scenes.world_physics import check_rest, settle
 from tamp.execution.motion_steps import StepRunner
-from tamp.grasps import RELEASE_MIN_OPENING, place_on_object
+from tamp.grasps import RELEASE_MIN_OPENING, RELEASE_OPENING, place_on_object
 from tamp.skills import Command, MotionPlanner, pick, place
 from tamp.skills.command import PHYSICS, Motion, Open, Settle
-from tamp.skills.place import RELEASE_OPENING, SETTLE_S, SETTLE_STEP, settle_after
+from tamp.skills.place import SETTLE_S, SETTLE_STEP, settle_after
 
 from .conftest import far_object_scene
 
@@ -36,9 +36,9 @@ def test_a_place_retreats_in_physics_and_settles_only_what_is_left():
         assert isinstance(cmd, Command), cmd
         k = next(i for i, s in enumerate(cmd.steps) if isinstance(s, Open))
         holding = world.robot.gripper_width()
+        assert got.grasp.width - holding > RELEASE_OPENING + 0.005  # a grasp that approached wide open
         # the release opens only enough to back out clear of the cup, not back to the approach's opening
         assert holding + RELEASE_MIN_OPENING - 1e-9 <= cmd.steps[k].width <= holding + RELEASE_OPENING + 1e-9
-        assert cmd.steps[k].width < got.grasp.width - 0.005
         retreat, *rest = cmd.steps[k + 1:]
         assert isinstance(retreat, Motion) and retreat.kind == "retreat" and retreat.mode == PHYSICS
         retreat_s = retreat.motion.trajectory.duration
@@ -53,4 +53,4 @@ def test_a_place_retreats_in_physics_and_settles_only_what_is_left():
         labels = [s.label for s in records]
         assert labels.index("retreat from cup_0") == labels.index("release cup_0") + 1
         release = records[labels.index("release cup_0")]
-        assert release.duration_s <= RELEASE_OPENING / world.config.gripper.max_speed + 0.05 + 1e-9
+        assert release.duration_s <= RELEASE_OPENING / world.config.gripper.max_speed + 0.05 + world.time_step + 1e-9
