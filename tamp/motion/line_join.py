@@ -39,11 +39,11 @@ from tamp.motion.line_timing import (
 from tamp.motion.retime import path_deviation
 from tamp.motion.timing import (
     IsValid,
-    _as_path,
-    _blended_samples,
-    _steps,
+    as_path,
+    blended_samples,
     blended_segments,
     first_invalid_sample,
+    sample_count,
     unit_profile,
     unit_trajectory,
     via_velocities,
@@ -112,7 +112,7 @@ def _candidates(lines, joint: np.ndarray, limits: JointLimits, dt: float) -> lis
                 continue
             if segments is None:
                 continue
-            steps = sum(_steps(p[0], dt) for p in profiles if p is not None) + sum(_steps(t, dt) for t in segments)
+            steps = sum(sample_count(p[0], dt) for p in profiles if p is not None) + sum(sample_count(t, dt) for t in segments)
             out.append(_Candidate(steps * dt, tuple(profiles), segments, vias, accs))
     return sorted(out, key=lambda c: c.duration)
 
@@ -128,7 +128,7 @@ def _sampled(c: _Candidate, lines, joint: np.ndarray, limits: JointLimits, dt: f
         leaving = k == 0
         s = unit_profile(*lim, dt, v0=0.0 if leaving else du, v1=du if leaving else 0.0, prof=prof)
         parts.append(along_curve(coef, np.vstack([[0.0, 0.0 if leaving else du, 0.0], s]), pts))
-    mid, _ = _blended_samples(joint, c.vias, limits, dt, c.accs, c.segments)
+    mid, _ = blended_samples(joint, c.vias, limits, dt, c.accs, c.segments)
     before, after = parts
     pieces = [x for x in (before, mid, after) if x is not None]
     joined = tuple(np.concatenate([pieces[0][i], *(x[i][1:] for x in pieces[1:])]) for i in range(3))
@@ -156,10 +156,10 @@ def time_joined(head: LinePart | None, joint: np.ndarray, joint_valid: IsValid, 
     """The line ``head`` (or none), the joint path ``joint`` (waypoints, planned with
     ``joint_valid``) and the line ``tail`` (or none) run as one motion without stops (module
     docstring), or None and why not; ``beat``: their duration timed apart, which it must beat."""
-    mid = _as_path(joint, limits)
+    mid = as_path(joint, limits)
     if head is None and tail is None:
         return None, "no line to join"
-    pts = [None if p is None else _as_path(p.dense, limits) for p in (head, tail)]
+    pts = [None if p is None else as_path(p.dense, limits) for p in (head, tail)]
     if len(mid) < 2 or any(p is not None and len(p) < 2 for p in pts) \
             or (head is not None and np.abs(pts[0][-1] - mid[0]).max() > 1e-9) \
             or (tail is not None and np.abs(mid[-1] - pts[1][0]).max() > 1e-9):
@@ -185,7 +185,7 @@ def time_joined(head: LinePart | None, joint: np.ndarray, joint_valid: IsValid, 
                 or _line_collides(tail, q[b:], pts[1], resolution) is not None:
             reason = "joined collides on a line"
             continue
-        wps = [_as_path(p.waypoints, limits) for p in (head, tail) if p is not None]
+        wps = [as_path(p.waypoints, limits) for p in (head, tail) if p is not None]
         waypoints = np.vstack([*([wps[0]] if head is not None else []), mid[1 if head is not None else 0:],
                                *([wps[-1][1:]] if tail is not None else [])])
         return TimedTrajectory(q, dq, ddq, dt, BLENDED, "", waypoints, BLENDED), ""

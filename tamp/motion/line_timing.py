@@ -28,7 +28,7 @@ from tamp.motion.limit_check import first_violation
 from tamp.motion.retime import path_deviation
 from tamp.motion.timing import (
     IsValid,
-    _as_path,
+    as_path,
     first_invalid_sample,
     time_stop_at_waypoints,
     unit_profile,
@@ -116,7 +116,7 @@ def time_along_line(dense: np.ndarray, waypoints: np.ndarray, limits: JointLimit
     """The line through its ``dense`` IK points without stops (module docstring), or the stop timing
     of its reduced ``waypoints`` with the reason in ``note``."""
     safe = time_stop_at_waypoints(waypoints, limits, dt)
-    pts = _as_path(dense, limits)
+    pts = as_path(dense, limits)
     if len(pts) <= 2 or len(safe.waypoints) <= 2:  # one straight segment: one rest-to-rest profile already
         return safe
     coef = fit_line(pts)

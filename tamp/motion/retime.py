@@ -112,13 +112,13 @@ def _blend(traj: LoadedTrajectory, wps: np.ndarray, limits: JointLimits, speed: 
     blend of straight segments between them; only when the accelerations scale as the speed
     squared, ``uniform``), is replayed slower as it is (:func:`slow_motion`), where that keeps the
     limits."""
-    from tamp.motion.timing import _blended_samples, time_blended
+    from tamp.motion.timing import blended_samples, time_blended
 
     vias = _run_vias(traj, wps)
     sampled, reason = None, ""
     if vias is not None:
         try:
-            sampled, reason = _blended_samples(wps, vias * speed, limits, DT)
+            sampled, reason = blended_samples(wps, vias * speed, limits, DT)
         except RuntimeError as exc:
             sampled, reason = None, str(exc)
         if sampled is not None and (bad := first_violation(*sampled, limits, DT)) is not None:

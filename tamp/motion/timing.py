@@ -34,7 +34,7 @@ IsValid = Callable[[np.ndarray], bool]
 _OK = (Result.Working, Result.Finished)
 
 
-def _as_path(path: np.ndarray, limits: JointLimits) -> np.ndarray:
+def as_path(path: np.ndarray, limits: JointLimits) -> np.ndarray:
     """Waypoints as an (N, dof) array with repeated points removed."""
     pts = np.asarray(path, dtype=float)
     if pts.ndim != 2 or pts.shape[1] != limits.dof or pts.shape[0] < 1:
@@ -63,7 +63,8 @@ def _solve(inp: InputParameter, dof: int, dt: float) -> Trajectory:
     return traj
 
 
-def _steps(traj: Trajectory, dt: float) -> int:
+def sample_count(traj: Trajectory, dt: float) -> int:
+    """How many ``dt`` samples a ruckig trajectory spans (its duration is a whole number of them)."""
     return int(round(traj.duration / dt))
 
 
@@ -134,7 +135,7 @@ def unit_profile(v: float, a: float, j: float, dt: float = DT, v0: float = 0.0, 
     """(n, 3) samples [s, ds, dds] at dt, 2 dt, ..., n dt of :func:`unit_trajectory` (``prof``
     when it was solved already); the last exactly (1, v1, 0)."""
     prof = unit_trajectory(v, a, j, dt, v0, v1) if prof is None else prof
-    n = _steps(prof, dt)
+    n = sample_count(prof, dt)
     s = _sample(prof, n, dt)[:, :, 0]
     s[:, 0] += _smooth_ramp(n) * (1.0 - s[-1, 0])  # end exactly at 1 without a step
     s[-1] = (1.0, float(v1), 0.0)
@@ -143,7 +144,7 @@ def unit_profile(v: float, a: float, j: float, dt: float = DT, v0: float = 0.0, 
 
 def time_stop_at_waypoints(path: np.ndarray, limits: JointLimits, dt: float = DT) -> TimedTrajectory:
     """Time ``path`` stopping at every waypoint; samples stay exactly on the straight segments."""
-    pts = _as_path(path, limits)
+    pts = as_path(path, limits)
     qs, dqs, ddqs = [pts[:1]], [np.zeros((1, limits.dof))], [np.zeros((1, limits.dof))]
     for p0, p1 in zip(pts[:-1], pts[1:], strict=True):
         d = p1 - p0
@@ -215,7 +216,7 @@ def blended_segments(pts: np.ndarray, vias: np.ndarray, limits: JointLimits, dt:
     return out, ""
 
 
-def _blended_samples(pts: np.ndarray, vias: np.ndarray, limits: JointLimits, dt: float,
+def blended_samples(pts: np.ndarray, vias: np.ndarray, limits: JointLimits, dt: float,
                      accs: np.ndarray | None = None, segments: list[Trajectory] | None = None):
     """Sample multi-DoF ruckig segments through ``pts`` with velocities ``vias`` and accelerations
     ``accs`` (zero by default): :func:`blended_segments`, or ``segments`` when solved already."""
@@ -227,7 +228,7 @@ def _blended_samples(pts: np.ndarray, vias: np.ndarray, limits: JointLimits, dt:
             return None, reason
     qs, dqs, ddqs = [pts[:1]], [np.zeros((1, dof))], [np.zeros((1, dof))]
     for i, traj in enumerate(segments):
-        n = _steps(traj, dt)
+        n = sample_count(traj, dt)
         samples = _sample(traj, n, dt)  # (n, 3, dof)
         # the samples end within ~1e-8 of the target: spread that error over the segment instead of
         # stepping onto the waypoint in the last sample (with _phase_starts: a 1e-8 m step is ~10 m/s^3
@@ -285,14 +286,14 @@ def time_blended(
     ``is_valid`` holds on samples at most ``resolution`` apart. ``note`` on the result names the
     reason for a fallback.
     """
-    pts = _as_path(path, limits)
+    pts = as_path(path, limits)
     if len(pts) <= 2:
         traj = time_stop_at_waypoints(pts, limits, dt)
         return TimedTrajectory(traj.q, traj.dq, traj.ddq, dt, BLENDED, "", pts, BLENDED)
     safe = time_stop_at_waypoints(pts, limits, dt)
     reason = ""
     try:
-        sampled, reason = _blended_samples(pts, via_velocities(pts, limits), limits, dt)
+        sampled, reason = blended_samples(pts, via_velocities(pts, limits), limits, dt)
     except RuntimeError as exc:
         sampled, reason = None, str(exc)
     if sampled is not None:
