@@ -27,16 +27,15 @@ from ruckig import RuckigError
 from robots.limits import JointLimits
 from tamp.motion.limit_check import first_violation
 from tamp.motion.line_timing import (
-    CHECK_EVERY,
-    NEAR_CHECKED,
     SHARES,
     OnLine,
     along_curve,
+    first_collision_off_the_points,
+    first_off_line,
     fit_line,
     poly,
     u_limits,
 )
-from tamp.motion.retime import path_deviation
 from tamp.motion.timing import (
     IsValid,
     as_path,
@@ -44,7 +43,7 @@ from tamp.motion.timing import (
     blended_segments,
     first_invalid_sample,
     sample_count,
-    unit_profile,
+    unit_samples,
     unit_trajectory,
     via_velocities,
 )
@@ -74,7 +73,7 @@ class LinePart:
 @dataclass(frozen=True, eq=False)
 class _Candidate:
     """One way to time the joined motion, solved but not sampled: its duration, each line's
-    profile (``(profile, limits of u, speed at the join)`` or None) and the joint part's segments."""
+    profile (``(profile, speed of u at its start, at its end)`` or None) and the joint part's segments."""
 
     duration: float
     lines: tuple
@@ -99,14 +98,15 @@ def _candidates(lines, joint: np.ndarray, limits: JointLimits, dt: float) -> lis
                         continue
                     leaving = k == 0  # the line before leaves its end at du, the one after starts at it
                     du = entry * lim[0]
-                    prof = unit_trajectory(*lim, dt, v0=0.0 if leaving else du, v1=du if leaving else 0.0)
+                    v0, v1 = (0.0, du) if leaving else (du, 0.0)
+                    prof = unit_trajectory(*lim, dt, v0=v0, v1=v1)
                     ext = prof.position_extrema[0]
                     if ext.min < -OVERSHOOT or ext.max > 1.0 + OVERSHOOT:
                         raise _Overshoot  # the speed cannot be reached (or braked) on the line: it would run back
                     u, ours = (1.0, 0) if leaving else (0.0, -1)  # the joint motion starts / ends in the line's state
                     vias[ours] = poly(coef, np.array([u]), 1)[0] * du
                     accs[ours] = poly(coef, np.array([u]), 2)[0] * du * du
-                    profiles.append((prof, lim, du))
+                    profiles.append((prof, v0, v1))
                 segments, _ = blended_segments(joint, vias, limits, dt, accs)
             except (RuntimeError, RuckigError, _Overshoot):
                 continue
@@ -120,14 +120,12 @@ def _candidates(lines, joint: np.ndarray, limits: JointLimits, dt: float) -> lis
 def _sampled(c: _Candidate, lines, joint: np.ndarray, limits: JointLimits, dt: float):
     """(q, dq, ddq) of candidate ``c`` and the (first, last) sample of its joint part."""
     parts = []
-    for k, ((pts, coef), p) in enumerate(zip(lines, c.lines, strict=True)):
+    for (pts, coef), p in zip(lines, c.lines, strict=True):
         if p is None:
             parts.append(None)
             continue
-        prof, lim, du = p
-        leaving = k == 0
-        s = unit_profile(*lim, dt, v0=0.0 if leaving else du, v1=du if leaving else 0.0, prof=prof)
-        parts.append(along_curve(coef, np.vstack([[0.0, 0.0 if leaving else du, 0.0], s]), pts))
+        prof, v0, v1 = p
+        parts.append(along_curve(coef, np.vstack([[0.0, v0, 0.0], unit_samples(prof, v1, dt)]), pts))
     mid, _ = blended_samples(joint, c.vias, limits, dt, c.accs, c.segments)
     before, after = parts
     pieces = [x for x in (before, mid, after) if x is not None]
@@ -138,16 +136,12 @@ def _sampled(c: _Candidate, lines, joint: np.ndarray, limits: JointLimits, dt: f
 
 def _off_line(line: LinePart | None, q: np.ndarray) -> int | None:
     """The first checked sample of ``q`` (a line's part) off the line, or None."""
-    if line is None:
-        return None
-    return next((k for k in [*range(0, len(q), CHECK_EVERY), len(q) - 1] if not line.on_line(q[k])), None)
+    return None if line is None else first_off_line(q, line.on_line)
 
 
 def _line_collides(line: LinePart | None, q: np.ndarray, pts, resolution: float) -> int | None:
     """The first invalid sample of a line's part, checked only where it strays from the checked dense points."""
-    if line is None or path_deviation(q, pts) <= NEAR_CHECKED * resolution:
-        return None
-    return first_invalid_sample(q, line.is_valid, resolution)
+    return None if line is None else first_collision_off_the_points(q, pts, line.is_valid, resolution)
 
 
 def time_joined(head: LinePart | None, joint: np.ndarray, joint_valid: IsValid, tail: LinePart | None,

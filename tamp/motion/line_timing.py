@@ -111,6 +111,22 @@ def along_curve(coef: np.ndarray, prof: np.ndarray, pts: np.ndarray) -> tuple[np
 OnLine = Callable[[np.ndarray], bool]  # q -> whether the tool at q is within the line's tolerances
 
 
+def first_off_line(q: np.ndarray, on_line: OnLine) -> int | None:
+    """The first of every :data:`CHECK_EVERY`-th sample of ``q`` (and the last) whose tool is off
+    the line, or None."""
+    return next((k for k in [*range(0, len(q), CHECK_EVERY), len(q) - 1] if not on_line(q[k])), None)
+
+
+def first_collision_off_the_points(q: np.ndarray, pts: np.ndarray, is_valid: IsValid,
+                                   resolution: float) -> int | None:
+    """The first invalid sample of ``q`` (checked ``resolution`` apart), asked only when ``q``
+    strays more than :data:`NEAR_CHECKED` of ``resolution`` from the dense points' checked
+    segments ``pts``; else None."""
+    if path_deviation(q, pts) <= NEAR_CHECKED * resolution:
+        return None
+    return first_invalid_sample(q, is_valid, resolution)
+
+
 def time_along_line(dense: np.ndarray, waypoints: np.ndarray, limits: JointLimits, on_line: OnLine,
                     is_valid: IsValid | None = None, resolution: float = 0.02, dt: float = DT) -> TimedTrajectory:
     """The line through its ``dense`` IK points without stops (module docstring), or the stop timing
@@ -128,13 +144,11 @@ def time_along_line(dense: np.ndarray, waypoints: np.ndarray, limits: JointLimit
         sampled, reason = None, f"line timing breaks a limit: {bad.message(dt)}"
     if sampled is not None:
         q, dq, ddq = sampled
-        checked = [*range(0, len(q), CHECK_EVERY), len(q) - 1]
         if len(q) >= safe.samples:
             reason = f"line timing is not faster ({(len(q) - 1) * dt:.3f} s vs {safe.duration:.3f} s)"
-        elif (off := next((k for k in checked if not on_line(q[k])), None)) is not None:
+        elif (off := first_off_line(q, on_line)) is not None:
             reason = f"line timing leaves the line at t={off * dt:.3f} s"
-        elif is_valid is not None and path_deviation(q, pts) > NEAR_CHECKED * resolution \
-                and (k := first_invalid_sample(q, is_valid, resolution)) is not None:
+        elif is_valid is not None and (k := first_collision_off_the_points(q, pts, is_valid, resolution)) is not None:
             reason = f"line timing collides at t={k * dt:.3f} s"
         else:
             return TimedTrajectory(q, dq, ddq, dt, BLENDED, "", safe.waypoints, BLENDED)

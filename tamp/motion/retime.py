@@ -7,8 +7,9 @@ run's via velocities x S) and kept only if every new sample stays within :data:`
 simulator checked for collisions); with the default acceleration scale (S^2) the blend is the same
 curve in slow motion and passes, otherwise it falls back to stop-at-waypoints timing on the
 planned segments, and the trajectory's note says why. A blended motion that passes through no
-interior waypoint (a Cartesian line timed along the line) is replayed as the same curve in slow
-motion (:func:`slow_motion`) where the scaled limits hold.
+interior waypoint (a Cartesian line timed along the line), or, with the accelerations scaled as the
+speed squared, one whose re-solved blend leaves it (a motion joined with its lines), is replayed as
+the same curve in slow motion (:func:`slow_motion`) where the scaled limits hold.
 """
 
 from __future__ import annotations

@@ -130,11 +130,14 @@ def unit_trajectory(v: float, a: float, j: float, dt: float = DT, v0: float = 0.
     return _solve(inp, 1, dt)
 
 
-def unit_profile(v: float, a: float, j: float, dt: float = DT, v0: float = 0.0, v1: float = 0.0,
-                 prof: Trajectory | None = None) -> np.ndarray:
-    """(n, 3) samples [s, ds, dds] at dt, 2 dt, ..., n dt of :func:`unit_trajectory` (``prof``
-    when it was solved already); the last exactly (1, v1, 0)."""
-    prof = unit_trajectory(v, a, j, dt, v0, v1) if prof is None else prof
+def unit_profile(v: float, a: float, j: float, dt: float = DT, v0: float = 0.0, v1: float = 0.0) -> np.ndarray:
+    """(n, 3) samples [s, ds, dds] at dt, 2 dt, ..., n dt of :func:`unit_trajectory`; the last
+    exactly (1, v1, 0)."""
+    return unit_samples(unit_trajectory(v, a, j, dt, v0, v1), v1, dt)
+
+
+def unit_samples(prof: Trajectory, v1: float = 0.0, dt: float = DT) -> np.ndarray:
+    """:func:`unit_profile`'s samples of a solved :func:`unit_trajectory` ``prof`` ending at ``v1``."""
     n = sample_count(prof, dt)
     s = _sample(prof, n, dt)[:, :, 0]
     s[:, 0] += _smooth_ramp(n) * (1.0 - s[-1, 0])  # end exactly at 1 without a step
