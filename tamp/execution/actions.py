@@ -34,7 +34,7 @@ from tamp.execution.report import CheckRecord
 from tamp.grasps import place_on_object, place_on_surface
 from tamp.motion.planning import IsValid
 from tamp.skills import Command, Infeasible, MotionPlanner, drive, pick, place
-from tamp.skills.candidates import aligned_yaws, base_candidates, shared_bases
+from tamp.skills.candidates import aligned_yaws, base_candidates, shared_bases, side_of
 from tamp.skills.command import KINEMATIC, Motion
 from tamp.skills.pick import REACH, lift_checker
 from tamp.skills.place import CARRY, HOME, NEIGHBOUR
@@ -156,7 +156,20 @@ class ActionExecutor:
         w = self.world
         near = w.robot.base_pose() if near is None else near
         bases = shared_bases(w, w.object_pose(oid)[:2, 3], w.object_pose(below)[:2, 3], near)
-        return self._plan_pick(oid, then=lambda: self.place_on(oid, below, LOOK_AHEAD_BASES, join=False), bases=bases)
+        places: list[Command | Infeasible] = []  # the look-ahead places, the last one the returned pick's
+
+        def then() -> Command | Infeasible:
+            places.append(self.place_on(oid, below, LOOK_AHEAD_BASES, join=False))
+            return places[-1]
+
+        cmd = self._plan_pick(oid, then=then, bases=bases)
+        if not cmd or side_of(w, places[-1].base) == side_of(w, cmd.base):
+            return cmd
+        # the carry goes round the table: a pick from the place's side may cost less driving in all
+        first = cmd.duration_s + places[-1].duration_s
+        side = side_of(w, places[-1].base)
+        other = self._plan_pick(oid, then=then, bases=[b for b in bases if side_of(w, b) == side])
+        return other if other and other.duration_s + places[-1].duration_s < first else cmd
 
     def _start_pick(self, action: Action, xy=None, near=None) -> Command | Infeasible:
         """Plan the pick a stack or grasp_stack action (its slot at ``xy``) starts with, standing poses
