@@ -84,3 +84,31 @@ def test_a_stack_lifts_carries_and_lowers_in_one_motion_without_stopping_between
     assert not any(", then " in s.label for s in apart)
     assert [s.kind for s in apart if s.kind in ("retreat", "transfer", "place")][:3] == ["retreat", "transfer", "place"]
     assert sum(s.duration_s for s in joined) < sum(s.duration_s for s in apart) - 0.1
+
+
+def test_a_stack_whose_place_is_reached_only_from_the_far_side_is_picked_from_there():
+    """Coming from the cabinet's side, the cup is reachable from the near side of the table but the
+    pot it goes on only from the far side: picking it from the near side would carry it round the
+    table, so the pick stands on the far side, where a short carry follows (the driving in all is less)."""
+    from tamp.motion.planning import seed_planners
+    from tamp.skills.candidates import shared_bases, side_of
+    from tamp.task_plan import Action
+
+    seed_planners(7)
+    with World(scene_from_categories(["pot", "cup"], 0, "far_side")) as w:
+        t = w.layout.table
+        w.set_object_pose("pot_0", place_on_surface(t.center[0] + 0.2, t.center[1] - 0.18, t.height))
+        w.set_object_pose("cup_0", place_on_surface(t.center[0] - 0.2, t.center[1] - 0.24, t.height))
+        settle(w, 0.3)
+        toward = np.sign(w.layout.cabinet.center[1] - t.center[1])
+        w.set_robot(base=np.array([t.center[0] - 0.2, t.center[1] + toward * 2.5, -toward * np.pi / 2]))
+        near = side_of(w, w.robot.base_pose())
+        ex = ActionExecutor(w, MotionPlanner(w), StepRunner(w))
+        bases = shared_bases(w, w.object_pose("cup_0")[:2, 3], w.object_pose("pot_0")[:2, 3], w.robot.base_pose())
+        assert side_of(w, bases[0]) == near  # the standing poses tried first are on the near side
+        near_bases = [b for b in bases if side_of(w, b) == near]
+        near_pick = pick(w, ex.mp, "cup_0", bases=near_bases, then=lambda: ex.place_on("cup_0", "pot_0", 4, join=False))
+        assert near_pick  # and a pick from there, with a place after it, is feasible
+        cmd = ex._stack_pick(Action("stack", 0, ("cup_0",), "pot_0", 0.0))
+        assert cmd, cmd.message()
+        assert side_of(w, cmd.base) == (0, -int(toward))  # the far side
