@@ -151,7 +151,12 @@ class ActionExecutor:
     # --- the task plan's actions --------------------------------------------------------------
     def _stack_pick(self, action: Action, near=None) -> Command | Infeasible:
         """The pick a stack action starts with, planned from the state now; standing poses ordered
-        by the driving they cost from ``near`` (default: where the base stands)."""
+        by the driving they cost from ``near`` (default: where the base stands). Where the first
+        feasible pick's look-ahead place stands on another side of the table (the carry goes round
+        it), the first pick from the place's side is planned too, and the one whose pick and place
+        take less time kept. (A grasp_stack's pick is not re-planned so: on n15 H4 seed 10675
+        driving round the table unloaded to pick a stack from the cabinet's side took 1.9-3.3 s
+        longer than carrying it round.)"""
         oid, below = action.objects[0], action.target
         w = self.world
         near = w.robot.base_pose() if near is None else near
@@ -165,7 +170,6 @@ class ActionExecutor:
         cmd = self._plan_pick(oid, then=then, bases=bases)
         if not cmd or side_of(w, places[-1].base) == side_of(w, cmd.base):
             return cmd
-        # the carry goes round the table: a pick from the place's side may cost less driving in all
         first = cmd.duration_s + places[-1].duration_s
         side = side_of(w, places[-1].base)
         other = self._plan_pick(oid, then=then, bases=[b for b in bases if side_of(w, b) == side])
