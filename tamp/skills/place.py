@@ -28,7 +28,7 @@ from robots.kinematics import rot_z, shoulder_distance, transform, yaw_of
 from tamp.grasps import APPROACH_DISTANCE, RELEASE_MIN_OPENING, RELEASE_OPENING
 from tamp.motion.planning import IsValid, PlanningFailure
 from tamp.skills.alongside import run_alongside
-from tamp.skills.candidates import LIFT, REACH, base_candidates, lifted, unique
+from tamp.skills.candidates import LIFT, REACH, base_candidates, lifted, side_of, unique
 from tamp.skills.command import (
     KINEMATIC,
     PHYSICS,
@@ -97,7 +97,8 @@ def place(world, mp: MotionPlanner, target: np.ndarray, support: str, surface: s
         back = np.array([-np.cos(face), -np.sin(face), 0.0])  # away from the furniture
         near_matched = [matched + d * back for d in MATCHED_BACKOFFS]  # the arm reaches out a little
         stay = [base0] if shoulder_distance(base0, target[:2, 3]) <= REACH else []  # no drive at all
-        bases = unique([*stay, *near_matched, *base_candidates(world, target[:2, 3], surface, base0)])
+        bases = unique([*stay, *_matched_first(world, near_matched, base_candidates(world, target[:2, 3], surface, base0),
+                                               base0, surface)])
         tcp_now = np.linalg.inv(_base_frame(base0)) @ world.robot.tcp_transform()
         for base in bases[:None if max_bases is None else max_bases + len(near_matched) - 1]:
             keep = yaw_of(held) + base[2] - base0[2]
@@ -292,6 +293,24 @@ def _base_frame(base) -> np.ndarray:
 
 def _to(support: str) -> str:
     return "to the cabinet" if support == "cabinet" else f"to {support}"
+
+
+def _matched_first(world, matched: list[np.ndarray], others: list[np.ndarray], base0: np.ndarray,
+                   surface: str) -> list[np.ndarray]:
+    """The standing poses in the order a place tries them: the ``matched`` ones (the arm keeps its
+    pose relative to the base) first, then ``others`` (tamp.skills.candidates.base_candidates:
+    the robot's side of the table first); but at the table, matched poses on another side of the
+    table than ``base0`` (a drive round it) only after the others on the robot's side (a cup whose
+    support was nearer the far side was carried round the table from a side that reached it:
+    generated n15 H4 seed 10750)."""
+    if surface != "table":
+        return [*matched, *others]
+    here = side_of(world, base0)
+    near = [b for b in matched if side_of(world, b) == here]
+    if len(near) == len(matched):
+        return [*matched, *others]
+    far = [b for b in matched if side_of(world, b) != here]
+    return [*near, *[b for b in others if side_of(world, b) == here], *far, *others]
 
 
 def release_width(world, oid: str, open_width: float) -> float:
