@@ -152,12 +152,12 @@ class ActionExecutor:
     def _stack_pick(self, action: Action, near=None) -> Command | Infeasible:
         """The pick a stack action starts with, planned from the state now; standing poses ordered
         by the driving they cost from ``near`` (default: where the base stands). Where the first
-        feasible pick's place (the look-ahead; with every standing pose, as the place itself
-        searches, when its first few stand on another side of the table) stands on another side
-        than the pick, so that the carry goes round the table, the first pick from the place's
-        side is planned too, and the one whose pick and place take less time kept. (A
-        grasp_stack's pick is not re-planned so: on n15 H4 seed 10675 driving round the table
-        unloaded to pick a stack from the cabinet's side took 1.9-3.3 s longer than carrying it round.)"""
+        feasible pick's look-ahead place stands on another side of the table than the pick (the
+        carry goes round it: the place tries the robot's side first, tamp.skills.place), the first
+        pick from the place's side is planned too, and the one whose pick and place take less time
+        kept. (A grasp_stack's pick is not re-planned so: on n15 H4 seed 10675 driving round the
+        table unloaded to pick a stack from the cabinet's side took 1.9-3.3 s longer than carrying
+        it round.)"""
         oid, below = action.objects[0], action.target
         w = self.world
         near = w.robot.base_pose() if near is None else near
@@ -165,11 +165,8 @@ class ActionExecutor:
         places: list[Command | Infeasible] = []  # the look-ahead places, the last one the returned pick's
 
         def then() -> Command | Infeasible:
-            place = self.place_on(oid, below, LOOK_AHEAD_BASES, join=False)
-            if place and side_of(w, place.base) != side_of(w, w.robot.base_pose()):
-                place = self.place_on(oid, below, join=False) or place  # where the place itself would stand
-            places.append(place)
-            return place
+            places.append(self.place_on(oid, below, LOOK_AHEAD_BASES, join=False))
+            return places[-1]
 
         cmd = self._plan_pick(oid, then=then, bases=bases)
         if not cmd or side_of(w, places[-1].base) == side_of(w, cmd.base):

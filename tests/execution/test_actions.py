@@ -87,9 +87,11 @@ def test_a_stack_lifts_carries_and_lowers_in_one_motion_without_stopping_between
 
 
 def test_a_stack_whose_place_is_reached_only_from_the_far_side_is_picked_from_there():
-    """Coming from the cabinet's side, the cup is reachable from the near side of the table but the
-    pot it goes on only from the far side: picking it from the near side would carry it round the
-    table, so the pick stands on the far side, where a short carry follows (the driving in all is less)."""
+    """The standing poses are ordered from a pose on the cabinet's side of the table (as a drive
+    back from the cabinet orders them), where the cup is in reach but the pot it goes on, near the
+    far edge, is not: a pick from there would be followed by a carry round the table. The robot
+    stands on the far side, so the pick from the place's side, which needs no drive at all, is
+    the faster one and is kept (before, the first feasible pick in that order was)."""
     from tamp.motion.planning import seed_planners
     from tamp.skills.candidates import shared_bases, side_of
     from tamp.task_plan import Action
@@ -97,18 +99,47 @@ def test_a_stack_whose_place_is_reached_only_from_the_far_side_is_picked_from_th
     seed_planners(7)
     with World(scene_from_categories(["pot", "cup"], 0, "far_side")) as w:
         t = w.layout.table
-        w.set_object_pose("pot_0", place_on_surface(t.center[0] + 0.2, t.center[1] - 0.18, t.height))
+        w.set_object_pose("pot_0", place_on_surface(t.center[0] + 0.2, t.center[1] - 0.32, t.height))
         w.set_object_pose("cup_0", place_on_surface(t.center[0] - 0.2, t.center[1] - 0.24, t.height))
         settle(w, 0.3)
-        toward = np.sign(w.layout.cabinet.center[1] - t.center[1])
-        w.set_robot(base=np.array([t.center[0] - 0.2, t.center[1] + toward * 2.5, -toward * np.pi / 2]))
-        near = side_of(w, w.robot.base_pose())
+        toward = int(np.sign(w.layout.cabinet.center[1] - t.center[1]))
+        poses = w.base_poses_near(w.object_pose("cup_0")[:2, 3], "table")
+        near = next(b for b in poses if side_of(w, b) == (0, toward))
+        w.set_robot(base=next(b for b in poses if side_of(w, b) == (0, -toward)))
         ex = ActionExecutor(w, MotionPlanner(w), StepRunner(w))
-        bases = shared_bases(w, w.object_pose("cup_0")[:2, 3], w.object_pose("pot_0")[:2, 3], w.robot.base_pose())
-        assert side_of(w, bases[0]) == near  # the standing poses tried first are on the near side
-        near_bases = [b for b in bases if side_of(w, b) == near]
-        near_pick = pick(w, ex.mp, "cup_0", bases=near_bases, then=lambda: ex.place_on("cup_0", "pot_0", 4, join=False))
+        bases = shared_bases(w, w.object_pose("cup_0")[:2, 3], w.object_pose("pot_0")[:2, 3], near)
+        assert side_of(w, bases[0]) == (0, toward)  # the standing poses tried first are on the cabinet's side
+        near_pick = pick(w, ex.mp, "cup_0", bases=[b for b in bases if side_of(w, b) == (0, toward)],
+                         then=lambda: ex.place_on("cup_0", "pot_0", 4, join=False))
         assert near_pick  # and a pick from there, with a place after it, is feasible
-        cmd = ex._stack_pick(Action("stack", 0, ("cup_0",), "pot_0", 0.0))
+        cmd = ex._stack_pick(Action("stack", 0, ("cup_0",), "pot_0", 0.0), near)
         assert cmd, cmd.message()
-        assert side_of(w, cmd.base) == (0, -int(toward))  # the far side
+        assert side_of(w, cmd.base) == (0, -toward)  # the far side, where the robot stands
+
+
+def test_a_place_reached_from_the_robots_side_of_the_table_does_not_drive_round_it():
+    """The bowl stands a little past the table's middle, nearer its far side: a place on it from
+    the robot's side of the table reaches it, so the place stands there instead of driving round
+    the table to the pose that faces the bowl from its nearest side (8.3 s against 2.0 s before)."""
+    from tamp.motion.planning import seed_planners
+    from tamp.skills.candidates import side_of
+
+    seed_planners(7)
+    with World(scene_from_categories(["bowl", "cup"], 0, "near_side")) as w:
+        t = w.layout.table
+        w.set_object_pose("bowl_0", place_on_surface(t.center[0] + 0.2, t.center[1] - 0.22, t.height))
+        w.set_object_pose("cup_0", place_on_surface(t.center[0] - 0.2, t.center[1] + 0.15, t.height))
+        settle(w, 0.3)
+        here = (0, int(np.sign(w.layout.cabinet.center[1] - t.center[1])))  # the cabinet's side
+        base = next(b for b in w.base_poses_near(w.object_pose("cup_0")[:2, 3], "table") if side_of(w, b) == here)
+        w.set_robot(base=base)
+        mp = MotionPlanner(w)
+        ex = ActionExecutor(w, mp, StepRunner(w))
+        cmd = pick(w, mp, "cup_0", bases=[base])
+        assert cmd, cmd.message()
+        ex.steps.execute(cmd)
+        faces = w.base_poses_near(w.object_pose("bowl_0")[:2, 3], "table")[0]
+        assert side_of(w, faces) != here  # the pose nearest the bowl is on the far side
+        placed = ex.place_on("cup_0", "bowl_0")
+        assert placed, placed.message()
+        assert side_of(w, placed.base) == here
