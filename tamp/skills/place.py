@@ -5,7 +5,8 @@ slot (``surface`` 'cabinet', ``expected_xy`` the slot centre). The place pose is
 object's *measured* pose in the hand (``world.grasp.tcp_to_object``, taken when the fixed
 constraint was made after the fingers closed in physics), so a stack ends centred whatever the
 grasp's few millimetres of slip. Backtracks over base poses (a matched one that keeps the arm as it
-is, then stepped back from the furniture, the current one, the standing poses near the target) x
+is, then stepped back from the furniture, the current one, the standing poses near the target; at
+the table, matched ones on another side of the table than the robot after the poses on its side) x
 place yaws (``yaws``); with friction-held riders only bases where the hand moves at most
 ``RIDER_TRANSFER`` relative to the base, the yaw that keeps the wrist first; each IK-feasible
 candidate is planned whole inside ``World.saved()``: drive (arm as it is, or tucked when the
