@@ -151,13 +151,8 @@ class ActionExecutor:
     # --- the task plan's actions --------------------------------------------------------------
     def _stack_pick(self, action: Action, near=None) -> Command | Infeasible:
         """The pick a stack action starts with, planned from the state now; standing poses ordered
-        by the driving they cost from ``near`` (default: where the base stands). Where the first
-        feasible pick's look-ahead place stands on another side of the table than the pick (the
-        carry goes round it: the place tries the robot's side first, tamp.skills.place), the first
-        pick from the place's side is planned too, and the one whose pick and place take less time
-        kept. (A grasp_stack's pick is not re-planned so: on n15 H4 seed 10675 driving round the
-        table unloaded to pick a stack from the cabinet's side took 1.9-3.3 s longer than carrying
-        it round.)"""
+        by the driving they cost from ``near`` (default: where the base stands); from the place's
+        side of the table where that is faster (:meth:`_faster_from_the_place_side`)."""
         oid, below = action.objects[0], action.target
         w = self.world
         near = w.robot.base_pose() if near is None else near
@@ -169,12 +164,22 @@ class ActionExecutor:
             return places[-1]
 
         cmd = self._plan_pick(oid, then=then, bases=bases)
-        if not cmd or side_of(w, places[-1].base) == side_of(w, cmd.base):
-            return cmd
-        first = cmd.duration_s + places[-1].duration_s
+        return self._faster_from_the_place_side(oid, cmd, places, then, bases) if cmd else cmd
+
+    def _faster_from_the_place_side(self, oid: str, cmd: Command, places: list, then, bases) -> Command:
+        """``cmd``, or the first feasible pick of ``oid`` from ``bases`` on the side of the table
+        where its look-ahead place (``places[-1]``: pick() calls ``then`` just before it plans the
+        pick it returns) stands, when that side is not the pick's (the carry would go round the
+        table) and that pick's planned time and its look-ahead place's are less. (A grasp_stack's
+        pick is not re-planned so: on n15 H4 seed 10675 driving round the table unloaded to pick a
+        stack from the cabinet's side took 1.9-3.3 s longer than carrying it round.)"""
+        w = self.world
         side = side_of(w, places[-1].base)
+        if side == side_of(w, cmd.base):
+            return cmd
+        first_s = cmd.duration_s + places[-1].duration_s
         other = self._plan_pick(oid, then=then, bases=[b for b in bases if side_of(w, b) == side])
-        return other if other and other.duration_s + places[-1].duration_s < first else cmd
+        return other if other and other.duration_s + places[-1].duration_s < first_s else cmd
 
     def _start_pick(self, action: Action, xy=None, near=None) -> Command | Infeasible:
         """Plan the pick a stack or grasp_stack action (its slot at ``xy``) starts with, standing poses

@@ -41,7 +41,8 @@ def pick(world, mp: MotionPlanner, object_id: str, *, riders: tuple[str, ...] = 
     """Grasp ``object_id`` (resting on ``support``; ``riders`` on it ride along) and lift it.
 
     Returns the first feasible :class:`Command` (with ``then``'s command feasible from its end
-    state) or :class:`Infeasible` with the rejection counts. ``bases``: standing poses to try
+    state; ``then`` is called for each candidate just before its pick is planned, so its last call
+    is the returned pick's) or :class:`Infeasible` with the rejection counts. ``bases``: standing poses to try
     instead of the default candidates; ``grasp_filter``: keep only the grasps it accepts;
     ``then_tries``: after this many grasps of one family (rim, chord45, ..., handle) with ``then``
     infeasible the family is not tried further (each try is a whole place search: a support edge

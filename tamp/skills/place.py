@@ -71,8 +71,8 @@ def place(world, mp: MotionPlanner, target: np.ndarray, support: str, surface: s
     stand ('table' or 'cabinet'); ``open_width``: the grasp's opening width (the release opens up
     to it, and at most RELEASE_OPENING past the holding width: :func:`release_width`). ``free_yaw`` (a round object): each base first tries the yaw that keeps the object as
     it is relative to the base (the wrist need not turn), then ``yaws``; with riders on board only
-    that yaw (or, for a rectangle, ``yaws`` nearest first). ``max_bases``: try only
-    the first standing poses (a look-ahead from a pick). ``lead``: (the kinematic lift that brought
+    that yaw (or, for a rectangle, ``yaws`` nearest first). ``max_bases``: try only the
+    matched poses and the first ``max_bases - 1`` other standing poses (a look-ahead from a pick). ``lead``: (the kinematic lift that brought
     the held object to where the robot stands now, not yet run, its checker): the command starts
     with it, joined with the transfer and the lowering where that is kept (MotionPlanner.joined);
     ``join`` off: no joined motions (a look-ahead that only asks whether a place is feasible). The
@@ -98,10 +98,11 @@ def place(world, mp: MotionPlanner, target: np.ndarray, support: str, surface: s
         back = np.array([-np.cos(face), -np.sin(face), 0.0])  # away from the furniture
         near_matched = [matched + d * back for d in MATCHED_BACKOFFS]  # the arm reaches out a little
         stay = [base0] if shoulder_distance(base0, target[:2, 3]) <= REACH else []  # no drive at all
-        bases = unique([*stay, *_matched_first(world, near_matched, base_candidates(world, target[:2, 3], surface, base0),
-                                               base0, surface)])
+        others = base_candidates(world, target[:2, 3], surface, base0)
+        others = others if max_bases is None else others[:max(0, max_bases - 1)]
+        bases = unique([*stay, *_table_order(world, near_matched, others, base0, surface)])
         tcp_now = np.linalg.inv(_base_frame(base0)) @ world.robot.tcp_transform()
-        for base in bases[:None if max_bases is None else max_bases + len(near_matched) - 1]:
+        for base in bases:
             keep = yaw_of(held) + base[2] - base0[2]
             ordered = sorted(yaws, key=lambda y, k=keep: abs(np.angle(np.exp(1j * (y - k)))))
             if riders:  # a round stack keeps its yaw (the wrist need not turn); a rectangle tries the
@@ -296,14 +297,14 @@ def _to(support: str) -> str:
     return "to the cabinet" if support == "cabinet" else f"to {support}"
 
 
-def _matched_first(world, matched: list[np.ndarray], others: list[np.ndarray], base0: np.ndarray,
-                   surface: str) -> list[np.ndarray]:
+def _table_order(world, matched: list[np.ndarray], others: list[np.ndarray], base0: np.ndarray,
+                 surface: str) -> list[np.ndarray]:
     """The standing poses in the order a place tries them: the ``matched`` ones (the arm keeps its
     pose relative to the base) first, then ``others`` (tamp.skills.candidates.base_candidates:
-    the robot's side of the table first); but at the table, matched poses on another side of the
-    table than ``base0`` (a drive round it) only after the others on the robot's side (a cup whose
-    support was nearer the far side was carried round the table from a side that reached it:
-    generated n15 H4 seed 10750)."""
+    the robot's side of the table first, its stepped-back poses last); but at the table, matched
+    poses on another side of the table than ``base0`` (a drive round it) only after the others on
+    the robot's side, its stepped-back ones included (a cup whose support stood nearer the far
+    side was carried 8.3 s round the table from a side that reached it: generated n15 H4 seed 10750)."""
     if surface != "table":
         return [*matched, *others]
     here = side_of(world, base0)

@@ -6,7 +6,7 @@ import pybullet as pb
 from scenes.layout_sim import scene_from_categories
 from scenes.world import World
 from scenes.world_physics import settle
-from tamp.execution.actions import ActionExecutor
+from tamp.execution.actions import LOOK_AHEAD_BASES, ActionExecutor
 from tamp.execution.motion_steps import StepRunner
 from tamp.grasps import place_on_surface
 from tamp.skills import MotionPlanner, pick
@@ -109,9 +109,11 @@ def test_a_stack_whose_place_is_reached_only_from_the_far_side_is_picked_from_th
         ex = ActionExecutor(w, MotionPlanner(w), StepRunner(w))
         bases = shared_bases(w, w.object_pose("cup_0")[:2, 3], w.object_pose("pot_0")[:2, 3], near)
         assert side_of(w, bases[0]) == (0, toward)  # the standing poses tried first are on the cabinet's side
+        seen = []
         near_pick = pick(w, ex.mp, "cup_0", bases=[b for b in bases if side_of(w, b) == (0, toward)],
-                         then=lambda: ex.place_on("cup_0", "pot_0", 4, join=False))
-        assert near_pick  # and a pick from there, with a place after it, is feasible
+                         then=lambda: seen.append(ex.place_on("cup_0", "pot_0", LOOK_AHEAD_BASES, join=False)) or seen[-1])
+        assert near_pick  # a pick from there, with a place after it, is feasible,
+        assert side_of(w, seen[-1].base) == (0, -toward)  # and that place is reached from the far side only
         cmd = ex._stack_pick(Action("stack", 0, ("cup_0",), "pot_0", 0.0), near)
         assert cmd, cmd.message()
         assert side_of(w, cmd.base) == (0, -toward)  # the far side, where the robot stands
@@ -120,9 +122,10 @@ def test_a_stack_whose_place_is_reached_only_from_the_far_side_is_picked_from_th
 def test_a_place_reached_from_the_robots_side_of_the_table_does_not_drive_round_it():
     """The bowl stands a little past the table's middle, nearer its far side: a place on it from
     the robot's side of the table reaches it, so the place stands there instead of driving round
-    the table to the pose that faces the bowl from its nearest side (8.3 s against 2.0 s before)."""
+    the table to the pose that faces the bowl from its nearest side (8.3 s before, 2.0 s now)."""
+    from robots.kinematics import shoulder_distance
     from tamp.motion.planning import seed_planners
-    from tamp.skills.candidates import side_of
+    from tamp.skills.candidates import REACH, side_of
 
     seed_planners(7)
     with World(scene_from_categories(["bowl", "cup"], 0, "near_side")) as w:
@@ -139,7 +142,8 @@ def test_a_place_reached_from_the_robots_side_of_the_table_does_not_drive_round_
         assert cmd, cmd.message()
         ex.steps.execute(cmd)
         faces = w.base_poses_near(w.object_pose("bowl_0")[:2, 3], "table")[0]
-        assert side_of(w, faces) != here  # the pose nearest the bowl is on the far side
+        assert side_of(w, faces) != here  # the pose nearest the bowl (the matched pose's side) is on the far side
+        assert shoulder_distance(w.robot.base_pose(), w.object_pose("bowl_0")[:2, 3]) > REACH  # not placed without a drive
         placed = ex.place_on("cup_0", "bowl_0")
         assert placed, placed.message()
         assert side_of(w, placed.base) == here
