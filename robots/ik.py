@@ -4,8 +4,9 @@ Each attempt iterates q <- clip(q + J^+ e + null-space pull to the seed, limits)
 (the caller's, then the home pose, then random configurations from a seeded generator) until the
 TCP is within ``position_tol`` and ``orientation_tol``. A converged solution is returned only if
 the caller's ``is_valid(q)`` (collision check) accepts it; otherwise the next attempt runs.
-Failure raises :class:`IKFailure` saying whether the pose was out of reach or every solution
-collided.
+A target whose wrist cannot be where the elbow allows (:mod:`robots.wrist_reach`) is refused
+before any descent. Failure raises :class:`IKFailure` saying whether the pose was out of reach,
+did not converge, or every solution collided.
 """
 
 from __future__ import annotations
@@ -18,12 +19,14 @@ import numpy as np
 
 from robots.kinematics import arm_base_transform, chain, jacobian_rows, rotation_error_flat
 from robots.limits import JointLimits
+from robots.wrist_reach import elbow_span, wrist_span
 
 REACH = 0.855 + 0.107 + 0.105  # shoulder-to-TCP reach with the hand [m] (Franka: 855 mm to the flange)
 SHOULDER_Z = 0.333
 DAMPING = 1e-2  # damped least squares
 STALL_WINDOW = 20  # iterations: a descent whose best error fell by less than
 STALL_IMPROVEMENT = 0.01  # this fraction over the window is given up (it does not converge later)
+WRIST_LEVER = 0.3  # m: TCP to wrist is 0.23 m, so a converged pose's orientation error moves the wrist by less
 
 
 class IKFailure(RuntimeError):
@@ -108,6 +111,17 @@ def solve_ik(
             f"beyond the arm's {REACH:.3f} m reach from base {np.round(np.asarray(base, float), 3).tolist()}; "
             "move the base closer",
             reach - REACH,
+        )
+    near, far = wrist_span(local, limits)
+    elbow_near, elbow_far = elbow_span(limits)
+    slack = 1e-3 + position_tol + WRIST_LEVER * orientation_tol  # what a converged solution may be off by
+    if far < elbow_near - slack or near > elbow_far + slack:
+        raise IKFailure(
+            "out_of_reach",
+            f"TCP target {np.round(target_tcp[:3, 3], 3).tolist()} with this orientation puts the wrist "
+            f"{near:.3f}-{far:.3f} m from the shoulder (over joint 7's range), outside the "
+            f"{elbow_near:.3f}-{elbow_far:.3f} m the elbow allows; move the base or grasp at another angle",
+            max(elbow_near - far, near - elbow_far),
         )
     rng = rng or np.random.default_rng(0)
     home = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785])
