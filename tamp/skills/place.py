@@ -8,7 +8,8 @@ grasp's few millimetres of slip. Backtracks over base poses (a matched one that 
 is, then stepped back from the furniture, the current one, the standing poses near the target; at
 the table, matched ones on another side of the table than the robot after the poses on its side) x
 place yaws (``yaws``); with friction-held riders only bases where the hand moves at most
-``RIDER_TRANSFER`` relative to the base, the yaw that keeps the wrist first; each IK-feasible
+``RIDER_TRANSFER`` relative to the base, the yaw that keeps the wrist first (a round stack: at
+every pose before any other yaw, :func:`place_yaws`); each IK-feasible
 candidate is planned whole inside ``World.saved()``: drive (arm as it is, or tucked when the
 lifted arm would sweep over the table), transfer above the place pose (during the drive where the
 whole-body sweep is free: tamp.skills.alongside; one that is not runs into the lowering without
@@ -70,8 +71,9 @@ def place(world, mp: MotionPlanner, target: np.ndarray, support: str, surface: s
     ``support``: what it will rest on (an object id, 'table' or 'cabinet'); ``surface``: where to
     stand ('table' or 'cabinet'); ``open_width``: the grasp's opening width (the release opens up
     to it, and at most RELEASE_OPENING past the holding width: :func:`release_width`). ``free_yaw`` (a round object): each base first tries the yaw that keeps the object as
-    it is relative to the base (the wrist need not turn), then ``yaws``; with riders on board only
-    that yaw (or, for a rectangle, ``yaws`` nearest first). ``max_bases``: try only the
+    it is relative to the base (the wrist need not turn), then ``yaws``; with riders on board that
+    yaw at every base first and ``yaws`` only after them (a rectangle: ``yaws`` nearest first,
+    :func:`place_yaws`). ``max_bases``: try only the
     matched poses and the first ``max_bases - 1`` other standing poses (a look-ahead from a pick). ``lead``: (the kinematic lift that brought
     the held object to where the robot stands now, not yet run, its checker): the command starts
     with it, joined with the transfer and the lowering where that is kept (MotionPlanner.joined);
@@ -102,13 +104,12 @@ def place(world, mp: MotionPlanner, target: np.ndarray, support: str, surface: s
         others = others if max_bases is None else others[:max(0, max_bases - 1)]
         bases = unique([*stay, *_table_order(world, near_matched, others, base0, surface)])
         tcp_now = np.linalg.inv(_base_frame(base0)) @ world.robot.tcp_transform()
+        later = []
         for base in bases:
-            keep = yaw_of(held) + base[2] - base0[2]
-            ordered = sorted(yaws, key=lambda y, k=keep: abs(np.angle(np.exp(1j * (y - k)))))
-            if riders:  # a round stack keeps its yaw (the wrist need not turn); a rectangle tries the
-                # nearest yaw first: the others turn the wrist, timed so the riders stay (MotionPlanner._rider_timed)
-                ordered = [keep] if free_yaw else ordered
-            candidates += [(base, y) for y in ([keep] if free_yaw and not riders else []) + ordered]
+            first, then = place_yaws(yaws, yaw_of(held) + base[2] - base0[2], free_yaw, bool(riders))
+            candidates += [(base, y) for y in first]
+            later += [(base, y) for y in then]
+        candidates += later
         base_ok = mp.checker("base", held_clearance=CARRY_CLEARANCE)  # the goal of the carrying drive
         above_gap = CARRY_CLEARANCE if surface == "cabinet" else NEIGHBOUR_CLEARANCE  # riders: see _plan
         carries: dict = {}  # standing pose -> its carry drive from here, for the other yaws placed from it
@@ -295,6 +296,20 @@ def _base_frame(base) -> np.ndarray:
 
 def _to(support: str) -> str:
     return "to the cabinet" if support == "cabinet" else f"to {support}"
+
+
+def place_yaws(yaws: list[float], keep: float, free_yaw: bool, riders: bool) -> tuple[list[float], list[float]]:
+    """(yaws tried at a standing pose in turn, yaws tried there only after every pose's first ones):
+    ``yaws`` nearest ``keep`` first (the yaw that keeps the held object as it is relative to the
+    base), a round object (``free_yaw``) ``keep`` itself before them. With riders a round stack
+    tries ``keep`` at every pose before any other yaw, whose wrist turn is timed so the riders stay
+    (MotionPlanner._rider_timed): keeping the yaw only, a plate's stack could not be put in its
+    cabinet slot from any pose and was unstacked rider by rider, 3 re-plans (generated n15 H4
+    seed 10690, ``hrl``)."""
+    ordered = sorted(yaws, key=lambda y: abs(np.angle(np.exp(1j * (y - keep)))))
+    if free_yaw and riders:
+        return [keep], ordered
+    return ([keep] if free_yaw else []) + ordered, []
 
 
 def _table_order(world, matched: list[np.ndarray], others: list[np.ndarray], base0: np.ndarray,
