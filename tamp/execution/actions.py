@@ -86,10 +86,12 @@ class ActionExecutor:
         return place(w, self.mp, target, below, "table", open_width=self.open_width, yaws=yaws, free_yaw=free,
                      max_bases=max_bases, lead=lead, join=join)
 
-    def place_in_slot(self, bottom: str, xy, max_bases: int | None = None, join: bool = True) -> Command | Infeasible:
+    def place_in_slot(self, bottom: str, xy, max_bases: int | None = None, join: bool = True,
+                      turn_riders: bool = True) -> Command | Infeasible:
         """The command putting the held stack of ``bottom`` in the cabinet slot centred at ``xy``;
         when a neighbour stands within the place's clearance of the centre (a stack in the next slot
-        wider than its bottom), a few millimetres off the centre (:data:`SLOT_SHIFTS`)."""
+        wider than its bottom), a few millimetres off the centre (:data:`SLOT_SHIFTS`). ``join``,
+        ``turn_riders``: tamp.skills.place.place's."""
         w = self.world
         yaws, free = self._yaws(bottom, 0.0)
         first = None
@@ -97,7 +99,7 @@ class ActionExecutor:
             target = place_on_surface(float(xy[0]) + dx, float(xy[1]) + dy, w.layout.cabinet.height)
             cmd = place(w, self.mp, target, "cabinet", "cabinet", open_width=self.open_width, yaws=yaws,
                         free_yaw=free, max_bases=max_bases, expected_xy=(float(xy[0]), float(xy[1])),
-                        label="in its cabinet slot", join=join)
+                        label="in its cabinet slot", join=join, turn_riders=turn_riders)
             first = cmd if first is None else first
             if cmd or not any(NEIGHBOUR in reason for reason, _ in cmd.counts):
                 return cmd if cmd else first
@@ -212,13 +214,24 @@ class ActionExecutor:
 
     def _grasp_stack_pick(self, action: Action, xy, near=None) -> Command | Infeasible:
         """The pick a grasp_stack action starts with (its slot at ``xy``), planned from the state now,
-        standing poses nearest ``near`` (default: where the base stands) first."""
+        standing poses nearest ``near`` (default: where the base stands) first. A round stack's
+        look-ahead keeps its yaw first; only where no grasp then has a feasible place is the pick
+        planned again with the turned yaws (tamp.skills.place.place_yaws): taking the first grasp
+        whose place must turn the wrist, timed slowly for the riders, cost 0.4-0.9 s a stack where a
+        later grasp kept the yaw (generated n15 H5 seed 10692, `hrl`)."""
         bottom, riders = action.objects[0], list(action.objects[1:])
         w = self.world
         near = w.robot.base_pose() if near is None else near
         bases = base_candidates(w, w.object_pose(bottom)[:2, 3], "table", near)
-        return self._plan_pick(bottom, riders, then=lambda: self.place_in_slot(bottom, xy, LOOK_AHEAD_BASES, join=False),
-                               bases=bases)
+
+        def planned(turn: bool) -> Command | Infeasible:
+            return self._plan_pick(bottom, riders, bases=bases, then=lambda: self.place_in_slot(
+                bottom, xy, LOOK_AHEAD_BASES, join=False, turn_riders=turn))
+
+        cmd = planned(False)
+        if cmd or not riders or not self._yaws(bottom, 0.0)[1]:
+            return cmd
+        return planned(True)
 
     def grasp_stack(self, action: Action, xy, reached: Command | None = None) -> list[CheckRecord]:
         """Pick the stack on ``a`` (the rest of ``reached`` when the drive back ran its reach phase)."""

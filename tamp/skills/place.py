@@ -65,7 +65,7 @@ NEIGHBOUR = "a neighbour within"  # the reason a place candidate too close to an
 def place(world, mp: MotionPlanner, target: np.ndarray, support: str, surface: str, *, open_width: float,
           yaws: list[float], free_yaw: bool = False, max_bases: int | None = None,
           expected_xy: tuple[float, float] | None = None, label: str = "",
-          lead: tuple[Motion, IsValid] | None = None, join: bool = True) -> Command | Infeasible:
+          lead: tuple[Motion, IsValid] | None = None, join: bool = True, turn_riders: bool = True) -> Command | Infeasible:
     """Put the held object with its frame at ``target``'s position (4x4; yaw from ``yaws``).
 
     ``support``: what it will rest on (an object id, 'table' or 'cabinet'); ``surface``: where to
@@ -78,7 +78,8 @@ def place(world, mp: MotionPlanner, target: np.ndarray, support: str, surface: s
     the held object to where the robot stands now, not yet run, its checker): the command starts
     with it, joined with the transfer and the lowering where that is kept (MotionPlanner.joined);
     ``join`` off: no joined motions (a look-ahead that only asks whether a place is feasible). The
-    lift runs first and on its own when the place drives first.
+    lift runs first and on its own when the place drives first. ``turn_riders`` off: a round stack with
+    riders keeps its yaw only (a pick's first look-ahead: :func:`place_yaws`).
     """
     if world.grasp is None:
         raise RuntimeError("place(): nothing is held")
@@ -108,7 +109,7 @@ def place(world, mp: MotionPlanner, target: np.ndarray, support: str, surface: s
         for base in bases:
             first, then = place_yaws(yaws, yaw_of(held) + base[2] - base0[2], free_yaw, bool(riders))
             candidates += [(base, y) for y in first]
-            later += [(base, y) for y in then]
+            later += [(base, y) for y in then] if turn_riders else []
         candidates += later
         base_ok = mp.checker("base", held_clearance=CARRY_CLEARANCE)  # the goal of the carrying drive
         above_gap = CARRY_CLEARANCE if surface == "cabinet" else NEIGHBOUR_CLEARANCE  # riders: see _plan

@@ -147,3 +147,43 @@ def test_a_place_reached_from_the_robots_side_of_the_table_does_not_drive_round_
         placed = ex.place_on("cup_0", "bowl_0")
         assert placed, placed.message()
         assert side_of(w, placed.base) == here
+
+
+def test_a_round_stacks_pick_turns_its_place_only_where_no_grasp_keeps_the_yaw():
+    """A plate with a cup on it: the grasp_stack pick's look-ahead places keep the stack's yaw
+    first; only where no grasp then has a feasible place (here: every kept-yaw-only look-ahead
+    refused) is the pick planned again with the turned yaws, and found."""
+    from tamp.skills.command import Infeasible
+    from tamp.task_plan import Action
+
+    with World(scene_from_categories(["plate", "cup"], 0, "round_stack_pick")) as w:
+        settle(w, 0.2)
+        on_plate = np.eye(4)
+        on_plate[2, 3] = w.rest_height("plate", "cup")
+        w.set_object_pose("cup_0", w.object_pose("plate_0") @ on_plate)
+        settle(w, 0.3)
+        ex = ActionExecutor(w, MotionPlanner(w), StepRunner(w))
+        action = Action("grasp_stack", 0, ("plate_0", "cup_0"), "cabinet", 0.0)
+        xy = w.layout.slots["plate_0"]
+        asked = []
+        real = ex.place_in_slot
+
+        def look_ahead(bottom, at, max_bases=None, join=True, turn_riders=True):
+            asked.append(turn_riders)
+            return real(bottom, at, max_bases, join, turn_riders)
+
+        ex.place_in_slot = look_ahead
+        assert ex._grasp_stack_pick(action, xy)
+        assert asked and not any(asked)  # a kept-yaw place was found: no second pass
+
+        def kept_refused(bottom, at, max_bases=None, join=True, turn_riders=True):  # as if no kept yaw fitted
+            asked.append(turn_riders)
+            if not turn_riders:
+                return Infeasible("place", "kept yaw refused", (bottom,))
+            return real(bottom, at, max_bases, join, turn_riders)
+
+        asked.clear()
+        ex.place_in_slot = kept_refused
+        cmd = ex._grasp_stack_pick(action, xy)
+        assert cmd, cmd.message()
+        assert False in asked and True in asked and asked.index(True) > asked.index(False)

@@ -67,12 +67,19 @@ def test_a_round_stack_tries_its_kept_yaw_at_every_pose_then_the_other_yaws():
         mp.ik = no_ik
         xy = held[:2, 3] + np.array([0.05, 0.0])
         target = place_on_surface(float(xy[0]), float(xy[1]), world.layout.table.height)
+        # a pick's first look-ahead (turn_riders off): the kept yaw only
+        assert not place(world, mp, target, "table", "table", open_width=cmd.grasp.width, yaws=aligned_yaws(0.0, 8),
+                         free_yaw=True, turn_riders=False)
+        assert len(tried) >= 2 and all(kept for _, kept in tried)
+        kept_only = list(tried)
+        tried.clear()
         out = place(world, mp, target, "table", "table", open_width=cmd.grasp.width, yaws=aligned_yaws(0.0, 8),
                     free_yaw=True)
         assert not out
         first = [kept for _, kept in tried].index(False)  # the first candidate with another yaw
         poses = [b for b, _ in tried[:first]]
         assert len(set(poses)) >= 2  # the kept yaw at each pose, before any other yaw
+        assert tried[:len(kept_only)] == kept_only  # as the kept-yaw-only look-ahead tries them
         turned = {b for b, kept in tried[first:] if not kept}
         assert len(set(poses) & turned) >= 2  # then the other yaws at those poses (those whose hand moves
         # at most RIDER_TRANSFER: a plate is held at its rim, so a turn moves the hand)
