@@ -19,14 +19,13 @@ import numpy as np
 
 from robots.kinematics import arm_base_transform, chain, jacobian_rows, rotation_error_flat
 from robots.limits import JointLimits
-from robots.wrist_reach import elbow_span, wrist_span
+from robots.wrist_reach import wrist_miss
 
 REACH = 0.855 + 0.107 + 0.105  # shoulder-to-TCP reach with the hand [m] (Franka: 855 mm to the flange)
 SHOULDER_Z = 0.333
 DAMPING = 1e-2  # damped least squares
 STALL_WINDOW = 20  # iterations: a descent whose best error fell by less than
 STALL_IMPROVEMENT = 0.01  # this fraction over the window is given up (it does not converge later)
-WRIST_LEVER = 0.3  # m: TCP to wrist is 0.23 m, so a converged pose's orientation error moves the wrist by less
 
 
 class IKFailure(RuntimeError):
@@ -112,10 +111,9 @@ def solve_ik(
             "move the base closer",
             reach - REACH,
         )
-    near, far = wrist_span(local, limits)
-    elbow_near, elbow_far = elbow_span(limits)
-    slack = 1e-3 + position_tol + WRIST_LEVER * orientation_tol  # what a converged solution may be off by
-    if far < elbow_near - slack or near > elbow_far + slack:
+    miss = wrist_miss(local, limits, position_tol, orientation_tol)
+    if miss is not None:
+        near, far, elbow_near, elbow_far = miss
         raise IKFailure(
             "out_of_reach",
             f"TCP target {np.round(target_tcp[:3, 3], 3).tolist()} with this orientation puts the wrist "

@@ -23,7 +23,11 @@ _ZERO = np.zeros(7)
 _FRAMES = joint_frames(_ZERO)
 _SHOULDER = _FRAMES[1][:3, 3]  # panda_link2's origin: joints 1 and 2 meet there, whatever q
 _TCP_IN_LINK7 = np.linalg.inv(_FRAMES[6]) @ _FRAMES[7]  # rigid: joint 7 turns link7 and the hand together
+_LINK7_IN_TCP = np.linalg.inv(_TCP_IN_LINK7)
 _WRIST_IN_LINK7 = (np.linalg.inv(_FRAMES[6]) @ np.append(_FRAMES[4][:3, 3], 1.0))[:3]  # at q7 = 0
+# TCP to wrist, the same for every q7 (0.23 m): a pose turned by a small angle moves the wrist by at most this times it
+WRIST_LEVER = float(np.linalg.norm(_TCP_IN_LINK7[:3, 3] - _WRIST_IN_LINK7))
+WRIST_MARGIN = 1e-3  # m of slack on top of what the IK's tolerances allow
 
 
 def cos_span(phase: float, low: float, high: float) -> tuple[float, float]:
@@ -63,7 +67,7 @@ def elbow_span(limits: JointLimits) -> tuple[float, float]:
 def wrist_span(local_tcp: np.ndarray, limits: JointLimits) -> tuple[float, float]:
     """(nearest, farthest) shoulder-to-wrist distance [m] over joint 7's limits for a TCP pose
     ``local_tcp`` (4x4, panda_link0 frame)."""
-    link7 = np.asarray(local_tcp, dtype=float) @ np.linalg.inv(_TCP_IN_LINK7)
+    link7 = np.asarray(local_tcp, dtype=float) @ _LINK7_IN_TCP
     b = link7[:3, :3].T @ (link7[:3, 3] - _SHOULDER)  # shoulder-to-link7 in link7's axes
     v = _WRIST_IN_LINK7  # the wrist in link7's axes at q7 turns to Rz(-q7) v
     # |b + Rz(-q7) v|^2 = |b|^2 + |v|^2 + 2 b_z v_z + 2 (p cos q7 + r sin q7)
@@ -71,3 +75,17 @@ def wrist_span(local_tcp: np.ndarray, limits: JointLimits) -> tuple[float, float
     lo, hi = cos_span(-math.atan2(r, p), float(limits.position_min[6]), float(limits.position_max[6]))
     fixed, amp = float(b @ b + v @ v + 2.0 * b[2] * v[2]), 2.0 * math.hypot(p, r)
     return math.sqrt(max(0.0, fixed + amp * lo)), math.sqrt(max(0.0, fixed + amp * hi))
+
+
+def wrist_miss(local_tcp: np.ndarray, limits: JointLimits, position_tol: float,
+               orientation_tol: float) -> tuple[float, float, float, float] | None:
+    """(wrist near, far, elbow near, far) [m] when no pose within ``position_tol`` [m] and
+    ``orientation_tol`` [rad] of ``local_tcp`` (4x4, panda_link0 frame) puts the wrist where the
+    elbow allows (:func:`wrist_span` against :func:`elbow_span`), else None: such a target has no
+    IK solution within those tolerances."""
+    near, far = wrist_span(local_tcp, limits)
+    elbow_near, elbow_far = elbow_span(limits)
+    slack = WRIST_MARGIN + position_tol + WRIST_LEVER * orientation_tol
+    if far < elbow_near - slack or near > elbow_far + slack:
+        return near, far, elbow_near, elbow_far
+    return None

@@ -229,8 +229,9 @@ class ActionExecutor:
                 bottom, xy, LOOK_AHEAD_BASES, join=False, turn_riders=turn))
 
         cmd = planned(False)
-        if cmd or not riders or not self._yaws(bottom, 0.0)[1]:
-            return cmd
+        looked_ahead = any(reason.startswith("then:") for reason, _ in cmd.counts) if not cmd else False
+        if cmd or not riders or not self._yaws(bottom, 0.0)[1] or not looked_ahead:
+            return cmd  # (a pick that failed before any look-ahead would fail the same way again)
         return planned(True)
 
     def grasp_stack(self, action: Action, xy, reached: Command | None = None) -> list[CheckRecord]:

@@ -309,7 +309,7 @@ def place_yaws(yaws: list[float], keep: float, free_yaw: bool, riders: bool) -> 
     seed 10690, ``hrl``)."""
     ordered = sorted(yaws, key=lambda y: abs(np.angle(np.exp(1j * (y - keep)))))
     if free_yaw and riders:
-        return [keep], ordered
+        return [keep], [y for y in ordered if abs(np.angle(np.exp(1j * (y - keep)))) > 1e-9]
     return ([keep] if free_yaw else []) + ordered, []
 
 

@@ -23,11 +23,12 @@ def test_place_yaws_keep_the_held_yaw_first_and_a_round_stack_turns_only_later(f
     yaws = aligned_yaws(0.3, 8 if free_yaw else 4)
     keep = 1.0
     first, later = place_yaws(yaws, keep, free_yaw, riders)
-    tried = first + later
     ordered = sorted(yaws, key=lambda y: _gap(y, keep))
-    assert tried == ([keep] if free_yaw else []) + ordered  # every yaw, the nearest first
+    assert first + later == ([keep] if free_yaw else []) + ordered  # every yaw, the nearest first
     if free_yaw and riders:
         assert first == [keep] and later == ordered
+        first, later = place_yaws(yaws, yaws[2], free_yaw, riders)  # the kept yaw one of them: not twice
+        assert first == [yaws[2]] and sorted(later) == sorted(yaws[:2] + yaws[3:])
     else:
         assert later == []
 
