@@ -36,7 +36,7 @@ from tamp.motion.planning import IsValid
 from tamp.skills import Command, Infeasible, MotionPlanner, drive, pick, place
 from tamp.skills.candidates import aligned_yaws, base_candidates, shared_bases, side_of
 from tamp.skills.command import KINEMATIC, Motion
-from tamp.skills.pick import REACH, lift_checker
+from tamp.skills.pick import REACH, failed_a_look_ahead, lift_checker
 from tamp.skills.place import CARRY, HOME, NEIGHBOUR
 from tamp.task_plan import Action
 
@@ -229,9 +229,8 @@ class ActionExecutor:
                 bottom, xy, LOOK_AHEAD_BASES, join=False, turn_riders=turn))
 
         cmd = planned(False)
-        looked_ahead = any(reason.startswith("then:") for reason, _ in cmd.counts) if not cmd else False
-        if cmd or not riders or not self._yaws(bottom, 0.0)[1] or not looked_ahead:
-            return cmd  # (a pick that failed before any look-ahead would fail the same way again)
+        if cmd or not riders or not self._yaws(bottom, 0.0)[1] or not failed_a_look_ahead(cmd):
+            return cmd
         return planned(True)
 
     def grasp_stack(self, action: Action, xy, reached: Command | None = None) -> list[CheckRecord]:

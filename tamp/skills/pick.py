@@ -33,6 +33,13 @@ Then = Callable[[], "Command | Infeasible"]
 REACH = "reach"  # the phase up to the pre-grasp (open, drive, transit: a transit joined with the approach is
 # the main phase's): a drive back to the table may run it
 THEN_TRIES = 2  # grasps per family whose follow-on command is searched before the family is dropped
+THEN = "then: "  # the prefix of the rejections a pick counts once a look-ahead (``then``) was infeasible
+
+
+def failed_a_look_ahead(out: Infeasible) -> bool:
+    """Whether a refused pick had a candidate whose look-ahead ``then`` was infeasible (without one,
+    planning it again with another ``then`` fails the same way)."""
+    return any(reason.startswith(THEN) for reason, _ in out.counts)
 
 
 def pick(world, mp: MotionPlanner, object_id: str, *, riders: tuple[str, ...] = (), support: str = "table",
@@ -68,7 +75,7 @@ def pick(world, mp: MotionPlanner, object_id: str, *, riders: tuple[str, ...] = 
 
         for base in bases:
             if then is not None and grasps and all(spent(g) for g in grasps):
-                why["then: infeasible with every grasp"] += 1
+                why[f"{THEN}infeasible with every grasp"] += 1
                 break  # no grasp is left whose follow-on command may be feasible
             world.set_robot(base=base0, arm=arm0, gripper=width0)
             world.set_robot(arm=home)
@@ -77,7 +84,7 @@ def pick(world, mp: MotionPlanner, object_id: str, *, riders: tuple[str, ...] = 
                 continue
             for g in grasps:
                 if spent(g):
-                    why["then: infeasible with this grasp"] += 1  # before its IK: the outcome is known
+                    why[f"{THEN}infeasible with this grasp"] += 1  # before its IK: the outcome is known
                     continue
                 world.set_robot(base=base, arm=home, gripper=g.width)
                 free = mp.checker()
@@ -102,7 +109,7 @@ def pick(world, mp: MotionPlanner, object_id: str, *, riders: tuple[str, ...] = 
                     if not nxt:
                         dead_ends.add(g.name)  # the place does not depend on where the pick stood
                         failed[_family(g)] += 1
-                        why[f"then: {nxt.reason}"] += 1
+                        why[f"{THEN}{nxt.reason}"] += 1
                         last_then = nxt
                         continue
                 with world.saved():

@@ -307,9 +307,12 @@ def place_yaws(yaws: list[float], keep: float, free_yaw: bool, riders: bool) -> 
     (MotionPlanner._rider_timed): keeping the yaw only, a plate's stack could not be put in its
     cabinet slot from any pose and was unstacked rider by rider, 3 re-plans (generated n15 H4
     seed 10690, ``hrl``)."""
-    ordered = sorted(yaws, key=lambda y: abs(np.angle(np.exp(1j * (y - keep)))))
+    def off(y: float) -> float:
+        return abs(np.angle(np.exp(1j * (y - keep))))
+
+    ordered = sorted(yaws, key=off)
     if free_yaw and riders:
-        return [keep], [y for y in ordered if abs(np.angle(np.exp(1j * (y - keep)))) > 1e-9]
+        return [keep], [y for y in ordered if off(y) > 1e-9]
     return ([keep] if free_yaw else []) + ordered, []
 
 

@@ -20,14 +20,15 @@ def far_object_scene(name="far"):
     return replace(scene, objects=objects, layout=layout)
 
 
-def settle_cup_on_tray(world) -> None:
-    """cup_0 put at rest on tray_0 (both in ``world``'s scene), after the scene itself settled."""
+def settle_cup_on_tray(world, support: str = "tray") -> None:
+    """cup_0 put at rest on ``support``_0 (a tray by default; both in ``world``'s scene), after the
+    scene itself settled."""
     import numpy as np
 
     from scenes.world_physics import settle
 
     settle(world, 0.2)
-    on_tray = np.eye(4)
-    on_tray[2, 3] = world.rest_height("tray", "cup")
-    world.set_object_pose("cup_0", world.object_pose("tray_0") @ on_tray)
+    on_top = np.eye(4)
+    on_top[2, 3] = world.rest_height(support, "cup")
+    world.set_object_pose("cup_0", world.object_pose(f"{support}_0") @ on_top)
     settle(world, 0.3)

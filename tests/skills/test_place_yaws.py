@@ -13,6 +13,8 @@ from tamp.skills.candidates import aligned_yaws
 from tamp.skills.command import Motion
 from tamp.skills.place import place, place_yaws
 
+from .conftest import settle_cup_on_tray
+
 
 def _gap(a, b):
     return abs(float(np.angle(np.exp(1j * (a - b)))))
@@ -40,13 +42,7 @@ def test_a_round_stack_tries_its_kept_yaw_at_every_pose_then_the_other_yaws():
     cabinet slot so was unstacked rider by rider, generated n15 H4 seed 10690)."""
     scene = scene_from_categories(["plate", "cup"], 0, "round-stack")
     with World(scene) as world:
-        from scenes.world_physics import settle
-
-        settle(world, 0.2)
-        on_plate = np.eye(4)
-        on_plate[2, 3] = world.rest_height("plate", "cup")
-        world.set_object_pose("cup_0", world.object_pose("plate_0") @ on_plate)
-        settle(world, 0.3)
+        settle_cup_on_tray(world, "plate")
         mp = MotionPlanner(world)
         cmd = pick(world, mp, "plate_0", riders=("cup_0",))
         assert isinstance(cmd, Command), cmd
