@@ -6,8 +6,9 @@ joined by the upper arm and the forearm, so their distance depends on the elbow 
 the wrist then lies on a circle of radius 0.088 m about link7's origin, at an angle set by joint 7
 alone, inside joint 7's limits. A target whose circle lies wholly nearer to or farther from the
 shoulder than the elbow allows has no IK solution with any joints: the damped least-squares
-descents would spend all their restarts on it (of 385 failed IK calls of a 15-object run, 362 were
-such targets and took 5.5 s of its 36 s wall). Pure math on :mod:`robots.kinematics`.
+descents would spend all their restarts on it (of the 385 IK calls of a 15-object run that did
+not converge, 364 were such targets; the 385 took 4.6 s of its 26 s wall, scripts/ik_outcomes.py).
+Pure math on :mod:`robots.kinematics`.
 """
 
 from __future__ import annotations
