@@ -43,6 +43,10 @@ SOLVER_RESIDUAL = 1e-7  # the solver stops iterating once its residual is below 
 SPAWN_CLEARANCE = 0.0005  # m above the table when spawning (no initial penetration)
 REST_CONTACT = 0.002  # m: an object this close above another rests on it (stack_above)
 CONSTRAINT_FORCE = 2000.0  # N: the grasp constraint's maximum force
+REST_SPEED = 1e-3  # m/s: an object slower than this (relative to what carries it) rests
+REST_SPIN = 1e-2  # rad/s, likewise for its rotation and for the arm's joints
+REST_LOOK = 0.05  # s of physics between looks for resting objects to put to sleep
+REST_LOOKS = 4  # consecutive looks an object must rest at before it sleeps (0.2 s)
 # collision filter groups: in "query" mode resting objects and furniture collide only with the
 # robot and what it holds (so a query skips the table's resting contacts); "physics" mode: all
 GROUP_STATIC, GROUP_OBJECT, GROUP_ROBOT, GROUP_HELD = 1, 2, 4, 8
@@ -137,6 +141,9 @@ class World:
         self.bodies = {name: body for body, name in self.body_names.items()}  # name -> body id
         self.grasp: Attachment | None = None
         self.time = 0.0
+        self._resting: dict[str, int] = {}  # awake object -> consecutive looks it rested at
+        self._since_look = 0
+        self._look_every = max(1, round(REST_LOOK / self.time_step))  # physics steps
         self._stale: set[str] = set()  # motor groups whose targets lag a kinematic reset
         self._mode = "physics"
         for link in self.robot.collision_links:
@@ -289,6 +296,7 @@ class World:
     def wake(self, object_ids: Iterable[str]) -> None:
         """Wake resting objects that are moved or let go (a sleeping body ignores gravity and contacts)."""
         for oid in object_ids:
+            self._resting.pop(oid, None)
             pb.changeDynamics(self.objects[oid].body, -1, activationState=pb.ACTIVATION_STATE_WAKE_UP,
                               physicsClientId=self.client)
 
@@ -328,8 +336,33 @@ class World:
             self._hold_stale()
         for _ in range(int(steps)):
             pb.stepSimulation(physicsClientId=self.client)
+            self._since_look += 1
+            if self._since_look >= self._look_every:
+                self._since_look = 0
+                self._sleep_resting()
         self.physics_steps += int(steps)
         self.time += steps * self.time_step
+
+    def _sleep_resting(self) -> None:
+        """Put to sleep every awake object that is not held, has rested (slower than REST_SPEED and
+        REST_SPIN) at the last REST_LOOKS looks and does not touch the robot. Bullet wakes the whole
+        simulation island of anything awake, and builds islands from overlapping bounding boxes: a
+        release on the table or a hand working near it kept 8-15 resting objects awake for seconds,
+        and a step cost 1.2 ms instead of 0.4 ms (generated n15 H4 seed 10675, `hrl`). Bullet wakes
+        a sleeping object again as soon as something awake meets it."""
+        held = set(self.grasp.held) if self.grasp is not None else set()
+        c = self.client
+        for oid, ob in self.objects.items():
+            v, w = pb.getBaseVelocity(ob.body, physicsClientId=c)
+            if oid in held or not (any(v) or any(w)):  # held, or asleep (Bullet zeroes a sleeper's velocity)
+                self._resting.pop(oid, None)
+                continue
+            looks = self._resting.get(oid, 0) + 1 if (np.linalg.norm(v) <= REST_SPEED
+                                                       and np.linalg.norm(w) <= REST_SPIN) else 0
+            if looks >= REST_LOOKS and not pb.getContactPoints(self.robot.body, ob.body, physicsClientId=c):
+                pb.changeDynamics(ob.body, -1, activationState=pb.ACTIVATION_STATE_SLEEP, physicsClientId=c)
+                looks = 0
+            self._resting[oid] = looks
 
     def command(self, *, base=None, base_velocity=None, arm=None, arm_velocity=None, gripper: float | None = None) -> None:
         """Set motor targets for the next physics steps (position control); other groups keep theirs."""

@@ -17,7 +17,7 @@ import numpy as np
 import pybullet as pb
 
 from robots.kinematics import base_transform, matrix_to_pose, pose_to_matrix
-from scenes.world import World
+from scenes.world import REST_SPEED, REST_SPIN, World
 
 SETTLE_SECONDS = 0.5
 HEIGHT_TOL = 0.004  # m
@@ -85,8 +85,6 @@ def follow(world: World, q: np.ndarray, dq: np.ndarray, dt: float, group: str, h
 
 
 CRUISE_ACCELERATION = 1e-3  # m/s^2 and rad/s^2: a base commanded to accelerate less than this cruises
-REST_SPEED = 1e-3  # m/s: a carried object slower than this relative to the held object rests on it
-REST_SPIN = 1e-2  # rad/s, likewise for its rotation and for the arm's joints
 
 
 def cruising(q: np.ndarray, dq: np.ndarray, dt: float) -> np.ndarray:

@@ -2,7 +2,9 @@
 contact queries see sleeping bodies."""
 
 import numpy as np
+import pybullet as pb
 
+import scenes.world as world_module
 from scenes.world_physics import check_rest, settle
 from tamp.grasps import place_on_object
 
@@ -69,3 +71,73 @@ def test_a_sleeping_stack_carried_kinematically_rests_after_release(make_world):
     world.collision_mode("query")
     assert world.touching("cup_0", "saucer_0") and world.touching("saucer_0", "table")
     assert check_rest(world, "cup_0", "saucer_0").ok
+
+
+def _asleep(world) -> set[str]:
+    """The objects Bullet has put to sleep (it zeroes a sleeping body's velocity)."""
+    c = world.client
+    return {oid for oid, ob in world.objects.items()
+            if not any(np.concatenate(pb.getBaseVelocity(ob.body, physicsClientId=c)))}
+
+
+TABLEWARE = ["plate", "cup", "bowl", "saucer", "mug", "large_plate"]
+
+
+def test_woken_objects_at_rest_sleep_again_within_a_fraction_of_bullets_timeout(make_world):
+    """Bullet wakes the whole island of anything awake (islands come from overlapping bounding
+    boxes) and lets it sleep only after 2 s of stillness; the world puts resting objects to sleep
+    after REST_LOOKS looks (0.2 s)."""
+    world = make_world(sim_scene(TABLEWARE, seed=3))
+    settle(world, 2.5)
+    assert _asleep(world) == set(world.objects)
+    before = world.object_poses()
+    world.wake(world.objects)  # as a release beside them wakes their island
+    settle(world, 0.3)
+    assert _asleep(world) == set(world.objects)
+    assert _max_motion(before, world.object_poses()) < 1e-4
+
+
+def test_without_the_looks_woken_objects_stay_awake(make_world, monkeypatch):
+    """The same wake with the looks switched off: Bullet alone keeps them awake (the rule above is
+    what puts them to sleep)."""
+    monkeypatch.setattr(world_module, "REST_LOOK", 10**9)
+    world = make_world(sim_scene(TABLEWARE, seed=3))
+    settle(world, 2.5)
+    world.wake(world.objects)
+    settle(world, 0.3)
+    assert not _asleep(world)
+
+
+def test_a_released_object_sleeps_once_it_rests_on_its_support(make_world):
+    """Dropped 5 mm onto a saucer, a cup falls, settles and only then sleeps: it rests where it
+    landed, and the saucer under it too."""
+    world = make_world(sim_scene(["saucer", "cup"], seed=1))
+    settle(world, 2.5)
+    above = place_on_object(world.object_pose("saucer_0"), world.rest_height("saucer", "cup"))
+    above[2, 3] += 0.005
+    world.set_object_pose("cup_0", above)
+    settle(world, 0.5)
+    assert _asleep(world) == {"saucer_0", "cup_0"}
+    assert check_rest(world, "cup_0", "saucer_0").ok
+
+
+def test_held_objects_are_never_put_to_sleep(make_world, monkeypatch):
+    """The held object and its riders move with the hand: the looks leave them awake."""
+    slept = []
+    change = pb.changeDynamics
+
+    def spy(body, link, **kw):
+        if kw.get("activationState") == pb.ACTIVATION_STATE_SLEEP:
+            slept.append(body)
+        return change(body, link, **kw)
+
+    world = make_world(sim_scene(["saucer", "cup", "plate"], seed=1))
+    world.set_object_pose("cup_0", place_on_object(world.object_pose("saucer_0"), world.rest_height("saucer", "cup")))
+    settle(world, 0.5)
+    world.attach("saucer_0")
+    assert set(world.grasp.held) == {"saucer_0", "cup_0"}
+    world.wake(world.objects)
+    monkeypatch.setattr(world_module.pb, "changeDynamics", spy)
+    settle(world, 0.5)
+    held = {world.objects[o].body for o in world.grasp.held}
+    assert slept and not held & set(slept)  # the plate was put to sleep, the stack never
