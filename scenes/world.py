@@ -5,7 +5,8 @@ scene with a "sim" layout, rebuilds it deterministically (:meth:`World.reset`), 
 motion layer needs: kinematic robot configuration (:meth:`World.set_robot`), the collision-filter
 modes and self-collision pairs the one collision checker uses (:mod:`tamp.motion.world_adapter`),
 grasp attachment with a fixed constraint (:meth:`World.attach`), physics stepping at 500 Hz with 100
-solver iterations, object poses, and save/restore (:meth:`World.snapshot`, :meth:`World.restore`).
+solver iterations (resting objects put to sleep: :meth:`World._sleep_resting`), object poses, and
+save/restore (:meth:`World.snapshot`, :meth:`World.restore`).
 Physics checks (settle, rest-on-support, carrying) live in :mod:`scenes.world_physics`.
 """
 
