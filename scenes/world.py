@@ -5,8 +5,8 @@ scene with a "sim" layout, rebuilds it deterministically (:meth:`World.reset`), 
 motion layer needs: kinematic robot configuration (:meth:`World.set_robot`), the collision-filter
 modes and self-collision pairs the one collision checker uses (:mod:`tamp.motion.world_adapter`),
 grasp attachment with a fixed constraint (:meth:`World.attach`), physics stepping at 500 Hz with 100
-solver iterations (resting objects put to sleep: :meth:`World._sleep_resting`), object poses, and
-save/restore (:meth:`World.snapshot`, :meth:`World.restore`).
+solver iterations (resting objects put to sleep sooner than Bullet would: :mod:`scenes.world_sleep`),
+object poses, and save/restore (:meth:`World.snapshot`, :meth:`World.restore`).
 Physics checks (settle, rest-on-support, carrying) live in :mod:`scenes.world_physics`.
 """
 
@@ -27,6 +27,7 @@ from scenes.layout_sim import footprint_box
 from scenes.objects import ObjectBody, RestHeights, object_pose, spawn_object
 from scenes.objects_geometry import body_spec
 from scenes.sim_validation import validate_sim_scene
+from scenes.world_sleep import RestingSleeper, asleep
 from scenes.world_static import (
     build_cabinet,
     build_floor,
@@ -44,10 +45,6 @@ SOLVER_RESIDUAL = 1e-7  # the solver stops iterating once its residual is below 
 SPAWN_CLEARANCE = 0.0005  # m above the table when spawning (no initial penetration)
 REST_CONTACT = 0.002  # m: an object this close above another rests on it (stack_above)
 CONSTRAINT_FORCE = 2000.0  # N: the grasp constraint's maximum force
-REST_SPEED = 1e-3  # m/s: an object slower than this (relative to what carries it) rests
-REST_SPIN = 1e-2  # rad/s, likewise for its rotation and for the arm's joints
-REST_LOOK = 0.05  # s of physics between looks for resting objects to put to sleep
-REST_LOOKS = 4  # consecutive looks an object must rest at before it sleeps (0.2 s)
 # collision filter groups: in "query" mode resting objects and furniture collide only with the
 # robot and what it holds (so a query skips the table's resting contacts); "physics" mode: all
 GROUP_STATIC, GROUP_OBJECT, GROUP_ROBOT, GROUP_HELD = 1, 2, 4, 8
@@ -77,6 +74,7 @@ class WorldSnapshot:
     objects: dict[str, tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...], tuple[float, ...]]]
     grasp: tuple[str, tuple[float, ...], dict[str, tuple[float, ...]]] | None
     time: float
+    sleeper: tuple = (0, ())  # scenes.world_sleep.RestingSleeper.state()
 
 
 class World:
@@ -142,9 +140,7 @@ class World:
         self.bodies = {name: body for body, name in self.body_names.items()}  # name -> body id
         self.grasp: Attachment | None = None
         self.time = 0.0
-        self._resting: dict[str, int] = {}  # awake object -> consecutive looks it rested at
-        self._since_look = 0
-        self._look_every = max(1, round(REST_LOOK / self.time_step))  # physics steps
+        self._sleeper = RestingSleeper.for_time_step(self.time_step)
         self._stale: set[str] = set()  # motor groups whose targets lag a kinematic reset
         self._mode = "physics"
         for link in self.robot.collision_links:
@@ -157,7 +153,7 @@ class World:
     def _apply_masks(self) -> None:
         query = self._mode == "query"
         narrow = GROUP_ROBOT | GROUP_HELD
-        held = set(self.grasp.held) if self.grasp is not None else set()
+        held = set(self.held)
         for body in self.static_names:
             pb.setCollisionFilterGroupMask(body, -1, GROUP_STATIC, narrow if query else MASK_ALL, physicsClientId=self.client)
         for oid, ob in self.objects.items():
@@ -294,10 +290,19 @@ class World:
         self._apply_masks()
         return self.grasp
 
+    @property
+    def held(self) -> tuple[str, ...]:
+        """The held object and its riders; () when nothing is held."""
+        return self.grasp.held if self.grasp is not None else ()
+
+    def awake_objects(self) -> list[str]:
+        """The objects Bullet simulates now (not asleep)."""
+        return [oid for oid, ob in self.objects.items() if not asleep(self.client, ob.body)]
+
     def wake(self, object_ids: Iterable[str]) -> None:
         """Wake resting objects that are moved or let go (a sleeping body ignores gravity and contacts)."""
         for oid in object_ids:
-            self._resting.pop(oid, None)
+            self._sleeper.forget(oid)
             pb.changeDynamics(self.objects[oid].body, -1, activationState=pb.ACTIVATION_STATE_WAKE_UP,
                               physicsClientId=self.client)
 
@@ -337,33 +342,9 @@ class World:
             self._hold_stale()
         for _ in range(int(steps)):
             pb.stepSimulation(physicsClientId=self.client)
-            self._since_look += 1
-            if self._since_look >= self._look_every:
-                self._since_look = 0
-                self._sleep_resting()
+            self._sleeper.stepped(self)
         self.physics_steps += int(steps)
         self.time += steps * self.time_step
-
-    def _sleep_resting(self) -> None:
-        """Put to sleep every awake object that is not held, has rested (slower than REST_SPEED and
-        REST_SPIN) at the last REST_LOOKS looks and does not touch the robot. Bullet wakes the whole
-        simulation island of anything awake, and builds islands from overlapping bounding boxes: a
-        release on the table or a hand working near it kept 8-15 resting objects awake for seconds,
-        and a step cost 1.2 ms instead of 0.4 ms (generated n15 H4 seed 10675, `hrl`). Bullet wakes
-        a sleeping object again as soon as something awake meets it."""
-        held = set(self.grasp.held) if self.grasp is not None else set()
-        c = self.client
-        for oid, ob in self.objects.items():
-            v, w = pb.getBaseVelocity(ob.body, physicsClientId=c)
-            if oid in held or not (any(v) or any(w)):  # held, or asleep (Bullet zeroes a sleeper's velocity)
-                self._resting.pop(oid, None)
-                continue
-            looks = self._resting.get(oid, 0) + 1 if (np.linalg.norm(v) <= REST_SPEED
-                                                       and np.linalg.norm(w) <= REST_SPIN) else 0
-            if looks >= REST_LOOKS and not pb.getContactPoints(self.robot.body, ob.body, physicsClientId=c):
-                pb.changeDynamics(ob.body, -1, activationState=pb.ACTIVATION_STATE_SLEEP, physicsClientId=c)
-                looks = 0
-            self._resting[oid] = looks
 
     def command(self, *, base=None, base_velocity=None, arm=None, arm_velocity=None, gripper: float | None = None) -> None:
         """Set motor targets for the next physics steps (position control); other groups keep theirs."""
@@ -402,7 +383,7 @@ class World:
         if self.grasp is not None:
             g = self.grasp
             grasp = (g.object_id, tuple(g.tcp_to_object.ravel()), {r: tuple(t.ravel()) for r, t in g.riders.items()})
-        return WorldSnapshot(joints, objects, grasp, self.time)
+        return WorldSnapshot(joints, objects, grasp, self.time, self._sleeper.state())
 
     def restore(self, snap: WorldSnapshot) -> None:
         """Return to a snapshot: joints, object poses and velocities, the grasp and the clock."""
@@ -442,8 +423,8 @@ class World:
             self._stale = stale
 
     def _reset_bodies(self, snap: WorldSnapshot) -> None:
-        """Reset joints and objects to ``snap``; what did not change is not touched (a reset
-        re-normalises a quaternion in its last bit)."""
+        """Reset joints, objects and the resting looks to ``snap``; what did not change is not
+        touched (a reset re-normalises a quaternion in its last bit)."""
         c = self.client
         n = pb.getNumJoints(self.robot.body, physicsClientId=c)
         now = pb.getJointStates(self.robot.body, range(n), physicsClientId=c)
@@ -458,6 +439,7 @@ class World:
                 pb.resetBasePositionAndOrientation(body, pos, orn, physicsClientId=c)
                 pb.resetBaseVelocity(body, lin, ang, physicsClientId=c)
                 self.wake([oid])
+        self._sleeper.restore(snap.sleeper)
 
     # --- placement helpers ------------------------------------------------------------------
     def rest_height(self, lower: str, upper: str) -> float:

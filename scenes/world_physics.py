@@ -17,7 +17,8 @@ import numpy as np
 import pybullet as pb
 
 from robots.kinematics import base_transform, matrix_to_pose, pose_to_matrix
-from scenes.world import REST_SPEED, REST_SPIN, World
+from scenes.world import World
+from scenes.world_sleep import REST_SPIN, resting
 
 SETTLE_SECONDS = 0.5
 HEIGHT_TOL = 0.004  # m
@@ -113,20 +114,16 @@ def carried_at_rest(world: World) -> bool:
         body = world.objects[rid].body
         p = np.array(pb.getBasePositionAndOrientation(body, physicsClientId=c)[0])
         v, w = (np.array(x) for x in pb.getBaseVelocity(body, physicsClientId=c))
-        if np.linalg.norm(v - (v0 + np.cross(w0, p - p0))) > REST_SPEED or np.linalg.norm(w - w0) > REST_SPIN:
+        if not resting(v - (v0 + np.cross(w0, p - p0)), w - w0):
             return False
     return True
 
 
 def others_at_rest(world: World) -> bool:
     """Whether every object not held moves slower than REST_SPEED (a glide would freeze it)."""
-    held = set(world.grasp.held) if world.grasp is not None else set()
-    for oid, ob in world.objects.items():
-        if oid not in held:
-            v, w = pb.getBaseVelocity(ob.body, physicsClientId=world.client)
-            if np.linalg.norm(v) > REST_SPEED or np.linalg.norm(w) > REST_SPIN:
-                return False
-    return True
+    held = set(world.held)
+    return all(resting(*pb.getBaseVelocity(ob.body, physicsClientId=world.client))
+               for oid, ob in world.objects.items() if oid not in held)
 
 
 def glide(world: World, q: np.ndarray, dq: np.ndarray, start: int, samples: list[int],

@@ -5,7 +5,7 @@
     python scripts/awake_steps.py s15.json --method hrl [--seed 0] [--every 25]
 
 Measured: n15 H4 seed 10675 `hrl`. Before the world put resting objects to sleep
-(scenes.world.World._sleep_resting), 8-15 objects were awake at 63 % of the sampled steps, at
+(scenes.world_sleep), 7-15 objects were awake at 63 % of the sampled steps, at
 0.8-1.3 ms a step, against 0.4-0.7 ms with two to four awake; after it, at 17 %. A sampled step
 cost 0.91 ms on average before and 0.68 ms after (BENCHMARKS.md, nineteenth session).
 """
@@ -18,22 +18,15 @@ import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 
-import pybullet as pb
-
-
-def awake(world) -> int:
-    """How many of the world's objects are awake (moving: Bullet zeroes a sleeping body's velocity)."""
-    c = world.client
-    return sum(1 for ob in world.objects.values() if any(any(v) for v in pb.getBaseVelocity(ob.body, physicsClientId=c)))
-
 
 @contextmanager
-def awake_steps(every: int = 25) -> Iterator[dict[int, list]]:
+def awake_steps(every: int = 25) -> Iterator[dict[int, list[float]]]:
     """While active, [physics steps, wall seconds] of every ``every``-th ``World.step`` call per
-    number of objects awake after it; ``World.step`` is put back on exit."""
+    number of objects awake after it (``World.awake_objects``). It swaps ``World.step`` on the class,
+    for every world of the process, and puts it back on exit."""
     from scenes.world import World
 
-    out: dict[int, list] = {}
+    out: dict[int, list[float]] = {}
     step, calls = World.step, [0]
 
     def sampled(self, steps: int = 1) -> None:
@@ -42,7 +35,7 @@ def awake_steps(every: int = 25) -> Iterator[dict[int, list]]:
             return step(self, steps)
         t0 = time.perf_counter()
         step(self, steps)
-        row = out.setdefault(awake(self), [0, 0.0])
+        row = out.setdefault(len(self.awake_objects()), [0, 0.0])
         row[0], row[1] = row[0] + int(steps), row[1] + time.perf_counter() - t0
         return None
 
@@ -53,7 +46,7 @@ def awake_steps(every: int = 25) -> Iterator[dict[int, list]]:
         World.step = step
 
 
-def main(argv=None) -> int:
+def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("scene")
     ap.add_argument("--method", default="hrl")

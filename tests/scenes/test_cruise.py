@@ -8,14 +8,13 @@ from robots.config import base_limits
 from scenes.layout_sim import scene_from_categories
 from scenes.world import World
 from scenes.world_physics import (
-    REST_SPEED,
-    REST_SPIN,
     carried_at_rest,
     cruising,
     glide,
     others_at_rest,
     settle,
 )
+from scenes.world_sleep import REST_SPEED, REST_SPIN
 from tamp.motion.timing import time_stop_at_waypoints
 
 

@@ -10,7 +10,7 @@ def test_awake_steps_bins_the_sampled_steps_and_restores_world_step(load_script)
     before = World.step
     with World(scene_from_categories(["plate", "cup", "bowl"], 3, "test")) as world:
         world.step(1500)  # settled and asleep
-        assert script.awake(world) == 0
+        assert not world.awake_objects()
         with script.awake_steps(every=2) as rows:
             world.wake(["cup_0"])
             for _ in range(10):

@@ -3,8 +3,9 @@ contact queries see sleeping bodies."""
 
 import numpy as np
 import pybullet as pb
+import pytest
 
-import scenes.world as world_module
+import scenes.world_sleep as world_sleep
 from scenes.world_physics import check_rest, settle
 from tamp.grasps import place_on_object
 
@@ -73,13 +74,6 @@ def test_a_sleeping_stack_carried_kinematically_rests_after_release(make_world):
     assert check_rest(world, "cup_0", "saucer_0").ok
 
 
-def _asleep(world) -> set[str]:
-    """The objects Bullet has put to sleep (it zeroes a sleeping body's velocity)."""
-    c = world.client
-    return {oid for oid, ob in world.objects.items()
-            if not any(np.concatenate(pb.getBaseVelocity(ob.body, physicsClientId=c)))}
-
-
 TABLEWARE = ["plate", "cup", "bowl", "saucer", "mug", "large_plate"]
 
 
@@ -89,40 +83,42 @@ def test_woken_objects_at_rest_sleep_again_within_a_fraction_of_bullets_timeout(
     after REST_LOOKS looks (0.2 s)."""
     world = make_world(sim_scene(TABLEWARE, seed=3))
     settle(world, 2.5)
-    assert _asleep(world) == set(world.objects)
+    assert not world.awake_objects()
     before = world.object_poses()
     world.wake(world.objects)  # as a release beside them wakes their island
     settle(world, 0.3)
-    assert _asleep(world) == set(world.objects)
+    assert not world.awake_objects()
     assert _max_motion(before, world.object_poses()) < 1e-4
 
 
 def test_without_the_looks_woken_objects_stay_awake(make_world, monkeypatch):
     """The same wake with the looks switched off: Bullet alone keeps them awake (the rule above is
     what puts them to sleep)."""
-    monkeypatch.setattr(world_module, "REST_LOOK", 10**9)
+    monkeypatch.setattr(world_sleep, "REST_LOOK", 1e9)
     world = make_world(sim_scene(TABLEWARE, seed=3))
     settle(world, 2.5)
     world.wake(world.objects)
     settle(world, 0.3)
-    assert not _asleep(world)
+    assert set(world.awake_objects()) == set(world.objects)
 
 
-def test_a_released_object_sleeps_once_it_rests_on_its_support(make_world):
-    """Dropped 5 mm onto a saucer, a cup falls, settles and only then sleeps: it rests where it
-    landed, and the saucer under it too."""
+@pytest.mark.parametrize("phase", [0, 7, 13, 19])
+def test_a_dropped_object_sleeps_only_once_it_rests_on_its_support(make_world, phase):
+    """Dropped 2 cm onto a saucer (a 64 ms fall, longer than a look's period, at four phases of the
+    looks), a cup falls, lands and only then sleeps: it rests on the saucer, and the saucer too."""
     world = make_world(sim_scene(["saucer", "cup"], seed=1))
     settle(world, 2.5)
+    world.step(phase)
     above = place_on_object(world.object_pose("saucer_0"), world.rest_height("saucer", "cup"))
-    above[2, 3] += 0.005
+    above[2, 3] += 0.02
     world.set_object_pose("cup_0", above)
-    settle(world, 0.5)
-    assert _asleep(world) == {"saucer_0", "cup_0"}
+    settle(world, 0.6)
+    assert not world.awake_objects()
     assert check_rest(world, "cup_0", "saucer_0").ok
 
 
-def test_held_objects_are_never_put_to_sleep(make_world, monkeypatch):
-    """The held object and its riders move with the hand: the looks leave them awake."""
+def _sleep_calls(monkeypatch) -> list[int]:
+    """The bodies the world asks Bullet to put to sleep from now on."""
     slept = []
     change = pb.changeDynamics
 
@@ -131,13 +127,36 @@ def test_held_objects_are_never_put_to_sleep(make_world, monkeypatch):
             slept.append(body)
         return change(body, link, **kw)
 
+    monkeypatch.setattr(pb, "changeDynamics", spy)
+    return slept
+
+
+def test_held_objects_are_never_put_to_sleep(make_world, monkeypatch):
+    """The held object and its riders move with the hand: the looks leave them awake."""
     world = make_world(sim_scene(["saucer", "cup", "plate"], seed=1))
     world.set_object_pose("cup_0", place_on_object(world.object_pose("saucer_0"), world.rest_height("saucer", "cup")))
     settle(world, 0.5)
     world.attach("saucer_0")
-    assert set(world.grasp.held) == {"saucer_0", "cup_0"}
+    assert set(world.held) == {"saucer_0", "cup_0"}
     world.wake(world.objects)
-    monkeypatch.setattr(world_module.pb, "changeDynamics", spy)
+    slept = _sleep_calls(monkeypatch)
     settle(world, 0.5)
-    held = {world.objects[o].body for o in world.grasp.held}
-    assert slept and not held & set(slept)  # the plate was put to sleep, the stack never
+    held = {world.objects[o].body for o in world.held}
+    assert world.objects["plate_0"].body in slept and not held & set(slept)
+
+
+def test_an_object_touching_the_robot_is_not_put_to_sleep(make_world, monkeypatch):
+    """A cup resting on the robot's deck touches the robot, which may move it at any moment: the
+    looks leave it to Bullet (which keeps it in the awake robot's island)."""
+    world = make_world(sim_scene(["cup", "plate"], seed=1))
+    deck = pb.getAABB(world.robot.body, world.robot.link_index["base_link"], physicsClientId=world.client)
+    on_deck = world.object_pose("cup_0").copy()
+    on_deck[:3, 3] = [(deck[0][0] + deck[1][0]) / 2, deck[0][1] + 0.08, deck[1][2] + 0.002]
+    world.set_object_pose("cup_0", on_deck)
+    settle(world, 0.3)
+    assert world.touching("cup_0", "plate_0") is False and pb.getContactPoints(
+        world.robot.body, world.objects["cup_0"].body, physicsClientId=world.client)
+    world.wake(world.objects)
+    slept = _sleep_calls(monkeypatch)
+    settle(world, 0.5)
+    assert world.objects["plate_0"].body in slept and world.objects["cup_0"].body not in slept
