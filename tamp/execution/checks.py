@@ -74,7 +74,7 @@ def bystander_records(world, before: dict[str, np.ndarray], handled: set[str] | 
     since ``before`` (poses by object id): nudged (ok) or knocked (moved beyond :data:`KNOCKED_TOL`
     or tilted beyond :data:`KNOCKED_TILT`: not ok). A carried stack grazing a mug knocked it off the
     table, and the run only found out when the mug could not be picked."""
-    held = set(world.grasp.held) if world.grasp is not None else set()
+    held = set(world.held)
     out = []
     for oid, pose in sorted(before.items()):
         if oid in handled or oid in held:

@@ -86,10 +86,10 @@ def world_checker(
         pairs.append((bodies[a], bodies[b]))
     n = pb.getNumBodies(physicsClientId=world.client)
     obstacles = [pb.getBodyUniqueId(i, physicsClientId=world.client) for i in range(n)]
-    held_now = tuple(world.grasp.held) if world.grasp is not None else ()
+    held_now = world.held
 
     def use_world_masks(m: str) -> None:
-        held = tuple(world.grasp.held) if world.grasp is not None else ()
+        held = world.held
         if held != held_now:
             raise RuntimeError(
                 f"the world now holds {list(held)}, this checker was made holding {list(held_now)}: "

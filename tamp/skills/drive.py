@@ -31,7 +31,7 @@ def tuck(world, mp: MotionPlanner, label: str, mode: str = KINEMATIC, phase: str
 def drive(world, mp: MotionPlanner, goal: np.ndarray, label: str) -> Command | Infeasible:
     """Tuck, then an SE(2) base motion to ``goal`` (physics, arm as it is, when friction-held riders are carried)."""
     mode = PHYSICS if world.grasp is not None and world.grasp.riders else KINEMATIC
-    held = tuple(world.grasp.held) if world.grasp is not None else ()
+    held = world.held
     with world.saved():
         try:
             # friction-held riders: drive with the arm as it is (a tuck would swing them off)
