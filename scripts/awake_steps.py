@@ -12,11 +12,12 @@ cost 0.91 ms on average before and 0.68 ms after (BENCHMARKS.md, nineteenth sess
 
 from __future__ import annotations
 
-import argparse
 import sys
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager
+
+from profile_run import load_probe_scene, probe_parser, timed_run
 
 
 @contextmanager
@@ -47,28 +48,17 @@ def awake_steps(every: int = 25) -> Iterator[dict[int, list[float]]]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("scene")
-    ap.add_argument("--method", default="hrl")
-    ap.add_argument("--seed", type=int, default=0)
+    ap = probe_parser(__doc__)
     ap.add_argument("--every", type=int, default=25, help="time every this many World.step calls")
     args = ap.parse_args(argv)
-    from tamp.errors import TampInputError
-    from tamp.execution.runner import RunOptions, execute_scene
-    from tamp.scene import load_scene
-
     if args.every < 1:
         print(f"error: --every {args.every}: give a whole number of calls of at least 1", file=sys.stderr)
         return 2
-    try:
-        scene = load_scene(args.scene)
-    except TampInputError as exc:
-        print(f"error: {exc}", file=sys.stderr)
+    scene = load_probe_scene(args.scene)
+    if scene is None:
         return 2
     with awake_steps(args.every) as rows:
-        t0 = time.perf_counter()
-        report = execute_scene(scene, RunOptions(method=args.method, seed=args.seed, progress=False), source=args.scene)
-        wall = time.perf_counter() - t0
+        report, wall = timed_run(scene, args)
     sampled = sum(n for n, _ in rows.values())
     print(f"{args.scene} {args.method}: {'success' if report.success else 'FAILED'}, executed "
           f"{report.executed_total_s:.3f} s, wall {wall:.1f} s; {sampled} sampled steps, "

@@ -10,13 +10,11 @@ wrists the elbow cannot reach (robots.wrist_reach), 21 (0.3 s) after (BENCHMARKS
 
 from __future__ import annotations
 
-import argparse
-import sys
 import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 
-from profile_run import _entry_point, _import_run
+from profile_run import _entry_point, _import_run, load_probe_scene, probe_parser, timed_run
 
 
 @contextmanager
@@ -53,25 +51,13 @@ def ik_outcomes() -> Iterator[dict[str, list]]:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("scene")
-    ap.add_argument("--method", default="hrl")
-    ap.add_argument("--seed", type=int, default=0)
-    args = ap.parse_args(argv)
-    from tamp.errors import TampInputError
-    from tamp.execution.runner import RunOptions, execute_scene
-    from tamp.scene import load_scene
-
-    try:
-        scene = load_scene(args.scene)
-    except TampInputError as exc:
-        print(f"error: {exc}", file=sys.stderr)
+    args = probe_parser(__doc__).parse_args(argv)
+    scene = load_probe_scene(args.scene)
+    if scene is None:
         return 2
     _import_run()
     with ik_outcomes() as outcomes:
-        t0 = time.perf_counter()
-        report = execute_scene(scene, RunOptions(method=args.method, seed=args.seed, progress=False), source=args.scene)
-        wall = time.perf_counter() - t0
+        report, wall = timed_run(scene, args)
     print(f"{args.scene} {args.method}: {'success' if report.success else 'FAILED'}, executed "
           f"{report.executed_total_s:.3f} s, wall {wall:.1f} s")
     for outcome, (calls, seconds, descents) in sorted(outcomes.items()):

@@ -111,23 +111,47 @@ def _import_run() -> None:
     import tamp.skills  # noqa: F401
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+def probe_parser(description: str) -> argparse.ArgumentParser:
+    """The arguments every run probe takes (this script, ik_outcomes.py, awake_steps.py): a scene
+    file, ``--method`` and ``--seed``."""
+    ap = argparse.ArgumentParser(description=description, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("scene")
     ap.add_argument("--method", default="hrl")
     ap.add_argument("--seed", type=int, default=0)
+    return ap
+
+
+def load_probe_scene(path: str):
+    """The scene file at ``path``, or None after printing its one ``error:`` line."""
+    from tamp.errors import TampInputError
+    from tamp.scene import load_scene
+
+    try:
+        return load_scene(path)
+    except TampInputError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return None
+
+
+def timed_run(scene, args: argparse.Namespace):
+    """(report, wall seconds) of the run a probe's ``args`` ask for, without a progress bar."""
+    from tamp.execution.runner import RunOptions, execute_scene
+
+    t0 = time.perf_counter()
+    report = execute_scene(scene, RunOptions(method=args.method, seed=args.seed, progress=False), source=args.scene)
+    return report, time.perf_counter() - t0
+
+
+def main(argv=None) -> int:
+    ap = probe_parser(__doc__)
     ap.add_argument("--prof", help="also write the raw cProfile stats here")
     ap.add_argument("--json", help="write the buckets and the run's totals here")
     ap.add_argument("--wall", action="store_true", help="wall-clock buckets without cProfile (--prof ignored)")
     args = ap.parse_args(argv)
-    from tamp.errors import TampInputError
     from tamp.execution.runner import RunOptions, execute_scene
-    from tamp.scene import load_scene
 
-    try:
-        scene = load_scene(args.scene)
-    except TampInputError as exc:
-        print(f"error: {exc}", file=sys.stderr)
+    scene = load_probe_scene(args.scene)
+    if scene is None:
         return 2
     if args.wall:
         return _wall_run(scene, args)
@@ -154,13 +178,9 @@ def main(argv=None) -> int:
 
 
 def _wall_run(scene, args) -> int:
-    from tamp.execution.runner import RunOptions, execute_scene
-
     _import_run()
     with wall_buckets() as b:
-        t0 = time.perf_counter()
-        report = execute_scene(scene, RunOptions(method=args.method, seed=args.seed, progress=False), source=args.scene)
-        wall = time.perf_counter() - t0
+        report, wall = timed_run(scene, args)
     print(f"{args.scene} {args.method}: {'success' if report.success else 'FAILED'}, executed "
           f"{report.executed_total_s:.1f} s, wall {wall:.1f} s")
     for k, (v, n) in b.items():

@@ -4,6 +4,7 @@ from scenes.layout_sim import scene_from_categories
 
 
 def test_awake_steps_bins_the_sampled_steps_and_restores_world_step(load_script):
+    load_script("profile_run")  # the script takes its argument and run helpers from there
     script = load_script("awake_steps")
     from scenes.world import World
 
