@@ -73,7 +73,9 @@ CASES = [
         ("--high-every", "0"), ("--threads", "0"), ("--threads", "-1"), ("--moments", "0"),
         ("--stage2-steps", "-1"), ("--stage1-steps", "-5"), ("--eval-scenes", "0"), ("--max-minutes", "-1"),
         ("--max-minutes", "nan"), ("--attention-layers", "-1"), ("--hint-rounds", "-1"), ("--samples", "1"),
+        ("--imitation-steps", "-1"), ("--imitation-width", "0"),
     ]],
+    (TRAIN + ["--imitation-steps", "2"], "--imitation-steps: the demonstrations have no early close; add --no-close-action"),
     (TRAIN + ["--dim", "30"], "30 must be a multiple of 4"),
     # 8. benchmark flags
     *[(["bench-motion", "--time-limit", v], "argument --time-limit: ") for v in ("0", "-1", "nan")],

@@ -1,4 +1,4 @@
-"""``tamp train --kind hrl|amrl|capam --out DIR [...]``: REINFORCE training of a grouping policy."""
+"""``tamp train --kind hrl|amrl|capam --out DIR [...]``: REINFORCE training of a grouping policy (optionally after an imitation warm start)."""
 
 from __future__ import annotations
 
@@ -17,6 +17,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--kind", choices=("hrl", "amrl", "capam"), default="hrl")
     p.add_argument("--out", type=output_dir, required=True, help="run folder: checkpoint.pt, train_log.csv, train_config.json")
     p.add_argument("--stage1-steps", type=int_flag(0, MAX_STEPS), default=100, help="hrl only: high level with the heuristic stacker")
+    p.add_argument("--imitation-steps", type=int_flag(0, MAX_STEPS), default=0,
+                   help="stage 0 (before the others): the low level imitates beam search episodes of its own MDP (default 0: REINFORCE only)")
+    p.add_argument("--imitation-width", type=int_flag(1, 4096), default=16, help="beam width of the demonstrations")
     p.add_argument("--stage2-steps", type=int_flag(0, MAX_STEPS), default=400, help="both levels (the only stage for amrl/capam)")
     p.add_argument("--batch-scenes", type=int_flag(1, 4096), default=16)
     p.add_argument("--samples", type=int_flag(2, 1024), default=8, help="rollouts per scene (shared baseline, >= 2)")
@@ -99,6 +102,8 @@ def _run(args: argparse.Namespace) -> int:
         policy=policy,
         stage1_steps=args.stage1_steps,
         stage2_steps=args.stage2_steps,
+        imitation_steps=args.imitation_steps,
+        imitation_width=args.imitation_width,
         batch_scenes=args.batch_scenes,
         samples=args.samples,
         lr=args.lr,
@@ -118,6 +123,8 @@ def _run(args: argparse.Namespace) -> int:
         threads=args.threads,
         init_from=args.init_from or "",
     )
+    if args.imitation_steps and policy.close_action:
+        raise TampInputError("--imitation-steps: the demonstrations have no early close; add --no-close-action (or --paper)")
     if args.resume and not (Path(args.out) / "checkpoint.pt").is_file():
         raise TampInputError(f"--resume: {args.out}/checkpoint.pt does not exist; drop --resume to start a new run")
     trainer = Trainer(cfg, args.out, resume=args.resume, progress=not args.quiet)

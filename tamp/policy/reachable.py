@@ -28,10 +28,12 @@ StartLayers = Literal["all", "algorithm1"]
 
 @dataclass(frozen=True)
 class Reachable:
-    """The best plan found in the MDP: index groups (bottom to top) and their plan time T."""
+    """The best plan found in the MDP: index groups (bottom to top), their plan time T and the
+    episode's actions (one object index per step: the demonstration tamp.policy.imitation learns)."""
 
     groups: list[list[int]]
     plan_time_s: float
+    actions: tuple[int, ...] = ()
 
 
 def partial_time(env: StackingEnv, problem: GroupingProblem, model: ArcModel) -> np.ndarray:
@@ -57,14 +59,21 @@ def best_reachable(problem: GroupingProblem, width: int = 64, *, semantic_rule: 
     object open a stack: the most a learned high level can allow), "algorithm1" opens from
     Algorithm 1's lowest free layer (the amrl / capam setting).
     """
-    if width < 1:
-        raise ValueError(f"width must be >= 1, got {width}")
     if start_layers not in ("all", "algorithm1"):
         raise ValueError(f"start_layers must be 'all' or 'algorithm1', got {start_layers!r}")
-    model, m = arc_model(problem), problem.m
     batch = make_batch([problem])
     start = torch.ones_like(batch.layer) if start_layers == "all" else batch.layer
-    env = StackingEnv(batch, start, semantic_rule=semantic_rule, layer_rule=layer_rule)
+    return beam_search(problem, start, width, semantic_rule=semantic_rule, layer_rule=layer_rule)
+
+
+def beam_search(problem: GroupingProblem, start_layer: torch.Tensor, width: int = 64, *, semantic_rule: bool = True,
+                layer_rule: bool = True) -> Reachable:
+    """Beam search of ``width`` over the low-level MDP that opens stacks by ``start_layer`` ((1, N)
+    high-level layers, Eq. 17) under the given masks; see best_reachable."""
+    if width < 1:
+        raise ValueError(f"width must be >= 1, got {width}")
+    model, m = arc_model(problem), problem.m
+    env = StackingEnv(make_batch([problem]), start_layer, semantic_rule=semantic_rule, layer_rule=layer_rule)
     while not env.all_done:
         rows, actions = torch.nonzero(env.action_mask[:, :m], as_tuple=True)
         cand = env.select(rows)
@@ -83,4 +92,5 @@ def best_reachable(problem: GroupingProblem, width: int = 64, *, semantic_rule: 
         env = cand.select(torch.tensor(sorted(kept.values(), key=lambda r: score[r])))
     times = env.plan_time()
     best = int(torch.argmin(times))
-    return Reachable(env.groups()[best], float(times[best]))
+    actions = tuple(int(a[best]) for a in env.actions)
+    return Reachable(env.groups()[best], float(times[best]), actions)

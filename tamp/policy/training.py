@@ -10,6 +10,8 @@ divided by the scene's object count so small and large scenes weigh alike.
 Stage 1 trains the high level with the heuristic stacker in the loop; stage 2 samples both levels,
 updating the low level every step and the high level every ``high_every`` steps with its own
 (smaller) learning rate. ``amrl`` / ``capam`` have only the low level and train in one stage.
+An optional stage 0 (``imitation_steps``, before the others) warm-starts the low level on beam
+search episodes of its own MDP (tamp.policy.imitation); its search time counts as training time.
 """
 
 from __future__ import annotations
@@ -34,6 +36,7 @@ from tamp.grouping.problem import GroupingProblem
 from tamp.policy.batch import make_batch
 from tamp.policy.checkpoint import read_checkpoint, save_policy
 from tamp.policy.config import PolicyConfig
+from tamp.policy.imitation import Demonstration, demonstrations, imitation_loss
 from tamp.policy.model import GroupingPolicy
 from tamp.policy.scene_pool import mixed_pool, problems_for
 
@@ -47,6 +50,9 @@ class TrainConfig:
     policy: PolicyConfig = field(default_factory=PolicyConfig)
     stage1_steps: int = 100
     stage2_steps: int = 400
+    imitation_steps: int = 0  # stage 0: cross-entropy with beam search episodes (0: the paper's REINFORCE only)
+    imitation_width: int = 16  # beam width of the demonstrations
+    imitation_batch: int = 64  # scenes per imitation step
     batch_scenes: int = 16
     samples: int = 8
     lr: float = 1e-3
@@ -79,16 +85,20 @@ class TrainConfig:
         d["policy"] = PolicyConfig.from_dict(d["policy"])
         d["eval_settings"] = tuple(tuple(s) for s in d["eval_settings"])
         d.setdefault("chain_fraction", 0.0)  # configs written before the field trained on the uniform mix
+        d.setdefault("imitation_steps", 0)  # configs written before stage 0 existed
         return TrainConfig(**d)
 
     @property
     def total_steps(self) -> int:
-        return (self.stage1_steps if self.policy.high_level else 0) + self.stage2_steps
+        return self.imitation_steps + (self.stage1_steps if self.policy.high_level else 0) + self.stage2_steps
 
 
 def stage_of(cfg: TrainConfig, step: int) -> int:
-    """1 while the high level trains against the heuristic stacker, else 2."""
-    return 1 if cfg.policy.high_level and step < cfg.stage1_steps else 2
+    """0 while the low level imitates, 1 while the high level trains against the heuristic
+    stacker, else 2."""
+    if step < cfg.imitation_steps:
+        return 0
+    return 1 if cfg.policy.high_level and step < cfg.imitation_steps + cfg.stage1_steps else 2
 
 
 def leave_one_out_advantage(times: torch.Tensor, samples: int, n_objects: torch.Tensor) -> torch.Tensor:
@@ -131,6 +141,7 @@ class Trainer:
         self.eval_problems = [p for n, h in cfg.eval_settings
                               for p in problems_for("val", n, h, cfg.eval_scenes, chain_fraction=cfg.chain_fraction)]
         self.eval_heuristic = float(heuristic_times(self.eval_problems).mean())
+        self._demos: list[Demonstration] | None = None
 
     @property
     def checkpoint(self) -> Path:
@@ -182,9 +193,31 @@ class Trainer:
         self.policy.train()
         return float(np.mean(times)), float(np.mean(groups))
 
+    def demos(self) -> list[Demonstration]:
+        """The pool's demonstrations (searched once per run, when stage 0 first needs them)."""
+        if self._demos is None:
+            self._demos = demonstrations(self.policy, self.pool, self.cfg.imitation_width,
+                                         hint_rounds=self.cfg.policy.hint_rounds, progress=self.progress)
+        return self._demos
+
+    def imitation_step(self) -> dict[str, float]:
+        """Stage 0: one cross-entropy step on ``imitation_batch`` demonstrations."""
+        cfg = self.cfg
+        demos = self.demos()
+        picks = self.rng.choice(len(demos), size=min(cfg.imitation_batch, len(demos)), replace=False)
+        chosen = [demos[i] for i in picks]
+        loss = imitation_loss(self.policy, chosen, cfg.policy.hint_rounds)
+        self.opt_low.zero_grad()
+        loss.backward()
+        torch.nn.utils.clip_grad_norm_(self.policy.parameters(), 1.0)
+        self.opt_low.step()
+        return {"stage": 0, "loss": float(loss.detach())}  # no rollout, so no train_T
+
     def train_step(self) -> dict[str, float]:
         cfg = self.cfg
         stage = stage_of(cfg, self.step)
+        if stage == 0:
+            return self.imitation_step()
         picks = self.rng.choice(len(self.pool), size=cfg.batch_scenes, replace=False)
         problems = [self.pool[i] for i in picks]
         batch = make_batch(problems, hint_rounds=cfg.policy.hint_rounds).repeat(cfg.samples)
@@ -247,7 +280,10 @@ class Trainer:
             if self.step % cfg.checkpoint_every == 0 or self.step == cfg.total_steps:
                 self.save()
             bar.update(1)
-            bar.set_postfix(stage=row["stage"], T=f"{row['train_T']:.1f}", vs_heur=f"{row['train_ratio_heuristic']:.3f}")
+            if "train_T" in row:
+                bar.set_postfix(stage=row["stage"], T=f"{row['train_T']:.1f}", vs_heur=f"{row['train_ratio_heuristic']:.3f}")
+            else:
+                bar.set_postfix(stage=row["stage"], loss=f"{row['loss']:.3f}")
         bar.close()
         self.save()
         if not last or last.get("step") != self.step:

@@ -1,0 +1,117 @@
+"""Imitation warm start: the low level learns the episodes a beam search finds in its own MDP.
+
+REINFORCE from scratch left all three paper policies on a plateau 2 % below the greedy heuristic,
+while a beam search over the very same masks (tamp.policy.reachable) finds plans 5-9 % below it
+(BENCHMARKS.md, "How close the paper's MDP lets a policy get"). A demonstration is such a search's
+episode: the object chosen at every step under the policy's own start layers and Eq. 17-19
+masks, so every demonstrated action is one the policy can take. The loss is the cross-entropy of
+the policy's masked logits with the demonstrated action, teacher-forced along the episode. It
+uses only the time model (the search's objective), as REINFORCE does, and no input the policy
+does not see; REINFORCE then continues from the imitated weights.
+"""
+
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass
+
+import torch
+
+from tamp.grouping.problem import GroupingProblem
+from tamp.policy.batch import make_batch
+from tamp.policy.model import GroupingPolicy
+from tamp.policy.reachable import beam_search
+from tamp.policy.stacking_env import StackingEnv
+
+
+@dataclass(frozen=True)
+class Demonstration:
+    """One scene's demonstrated episode: the start layers it was searched under and its actions."""
+
+    problem: GroupingProblem
+    start_layer: tuple[int, ...]  # per object (length m)
+    actions: tuple[int, ...]  # one object index per step (length m)
+    plan_time_s: float
+
+
+def start_layers_of(policy: GroupingPolicy, problems: list[GroupingProblem], hint_rounds: int = 0) -> list[tuple[int, ...]]:
+    """Each problem's start layers as the policy decodes them: its high level's greedy Eq. 12
+    layers (hrl), or Algorithm 1's (amrl, capam)."""
+    out: list[tuple[int, ...]] = []
+    with torch.no_grad():
+        for k in range(0, len(problems), 32):
+            chunk = problems[k : k + 32]
+            layers, _ = policy.choose_layers(make_batch(chunk, hint_rounds=hint_rounds), "greedy")
+            out.extend(tuple(int(v) for v in layers[i, : p.m]) for i, p in enumerate(chunk))
+    return out
+
+
+def demonstrate(problem: GroupingProblem, start_layer: tuple[int, ...], width: int, *, semantic_rule: bool,
+                layer_rule: bool) -> Demonstration:
+    """The beam search's best episode of ``problem`` under these start layers and masks."""
+    start = torch.tensor([start_layer], dtype=torch.long)
+    found = beam_search(problem, start, width, semantic_rule=semantic_rule, layer_rule=layer_rule)
+    return Demonstration(problem, start_layer, found.actions, found.plan_time_s)
+
+
+def demonstrations(policy: GroupingPolicy, problems: list[GroupingProblem], width: int, *, hint_rounds: int = 0,
+                   progress: bool = False) -> list[Demonstration]:
+    """Demonstrations of every problem in the policy's own MDP (its start layers and masks)."""
+    from tqdm import tqdm
+
+    cfg = policy.cfg
+    layers = start_layers_of(policy, problems, hint_rounds)
+    return [
+        demonstrate(p, lay, width, semantic_rule=cfg.semantic_rule, layer_rule=cfg.layer_rule)
+        for p, lay in tqdm(list(zip(problems, layers, strict=True)), desc="demonstrations", file=sys.stderr, disable=not progress)
+    ]
+
+
+def imitation_loss(policy: GroupingPolicy, demos: list[Demonstration], hint_rounds: int = 0) -> torch.Tensor:
+    """Mean cross-entropy of the low level's masked logits with the demonstrated actions, per
+    decision, teacher-forced (the episode follows the demonstration, not the policy)."""
+    cfg = policy.cfg
+    if cfg.close_action:
+        raise ValueError("demonstrations have no early close; imitate with close_action off")
+    batch = make_batch([d.problem for d in demos], hint_rounds=hint_rounds)
+    b, n = batch.valid.shape
+    start = torch.zeros(b, n, dtype=torch.long)
+    steps = max(len(d.actions) for d in demos)
+    teacher = torch.zeros(b, steps, dtype=torch.long)
+    for i, d in enumerate(demos):
+        start[i, : len(d.start_layer)] = torch.tensor(d.start_layer)
+        teacher[i, : len(d.actions)] = torch.tensor(d.actions)
+    env = StackingEnv(batch, start, semantic_rule=cfg.semantic_rule, layer_rule=cfg.layer_rule)
+    cache = policy.stacking.encode(batch, start)
+    total = torch.zeros(())
+    decisions = 0
+    for t in range(steps):
+        active = env.free.any(dim=1)
+        logp = torch.log_softmax(policy.stacking.logits(cache, env), dim=-1)
+        chosen = logp.gather(1, teacher[:, t : t + 1]).squeeze(1)
+        # a step with a single allowed action teaches nothing (its log-probability is 0)
+        total = total - torch.where(active, chosen, torch.zeros_like(chosen)).sum()
+        decisions += int(active.sum())
+        env.step(teacher[:, t])
+    return total / max(decisions, 1)
+
+
+def agreement(policy: GroupingPolicy, demos: list[Demonstration], hint_rounds: int = 0) -> dict[str, tuple[int, int]]:
+    """How often the policy's greedy choice is the demonstrated one, teacher-forced, at the
+    decisions with more than one allowed action: ``{"open": (agreed, decisions), "continue": ...}``
+    (opening a stack, and choosing what goes on the open one)."""
+    cfg = policy.cfg
+    counts = {"open": [0, 0], "continue": [0, 0]}
+    with torch.no_grad():
+        for d in demos:
+            batch = make_batch([d.problem], hint_rounds=hint_rounds)
+            start = torch.tensor([d.start_layer], dtype=torch.long)
+            env = StackingEnv(batch, start, semantic_rule=cfg.semantic_rule, layer_rule=cfg.layer_rule)
+            cache = policy.stacking.encode(batch, start)
+            for a in d.actions:
+                if int(env.action_mask[0].sum()) > 1:
+                    c = counts["open" if bool(env.opening[0]) else "continue"]
+                    c[0] += int(policy.stacking.logits(cache, env)[0].argmax()) == a
+                    c[1] += 1
+                env.step(torch.tensor([a]))
+    return {k: (v[0], v[1]) for k, v in counts.items()}
