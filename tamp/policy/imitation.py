@@ -1,13 +1,14 @@
-"""Imitation warm start: the low level learns the episodes a beam search finds in its own MDP.
+"""Imitation warm start (optional stage 0): the low level learns the episodes a beam search finds in its own MDP.
 
-REINFORCE from scratch left all three paper policies on a plateau 2 % below the greedy heuristic,
-while a beam search over the very same masks (tamp.policy.reachable) finds plans 5-9 % below it
-(BENCHMARKS.md, "How close the paper's MDP lets a policy get"). A demonstration is such a search's
-episode: the object chosen at every step under the policy's own start layers and Eq. 17-19
-masks, so every demonstrated action is one the policy can take. The loss is the cross-entropy of
-the policy's masked logits with the demonstrated action, teacher-forced along the episode. It
-uses only the time model (the search's objective), as REINFORCE does, and no input the policy
-does not see; REINFORCE then continues from the imitated weights.
+32 minutes of REINFORCE left the paper's three policies on a plateau about 2 % below the greedy
+heuristic, while the beam search over the very same masks (tamp.policy.reachable) finds plans
+5-8 % below it (width 16, 15-50 objects). A demonstration is such a search's episode: the object
+chosen at every step under the policy's own start layers and Eq. 17-19 masks, so every
+demonstrated action is one the policy can take. The loss is the cross-entropy of the policy's
+masked logits with the demonstrated action, teacher-forced along the episode. It uses only the
+time model (the search's objective) and the policy's own inputs; REINFORCE continues from the
+imitated weights. Measured (docs/policy.md, "Imitating the MDP's own beam search"): it did not
+bring the policies closer to the optimum, and the shipped checkpoints do not use it.
 """
 
 from __future__ import annotations
