@@ -98,13 +98,21 @@ class _CountingCheck:
 
 
 def seed_planners(seed: int) -> None:
-    """Seed OMPL's process-wide RNG (once per process; OMPL warns if sampling already started)."""
+    """Seed OMPL's process-wide seed generator, so the planners set up after the call sample the
+    same stream whatever ran before in the process: seeding again with the same seed starts that
+    stream again (two runs of one seed in one process plan alike). OMPL reports an error when
+    sampling has already started, because RNGs made before keep their streams; no planner here
+    outlives the call that set it up, so that report is silenced."""
     from ompl import util as ou
 
     if seed <= 0:
         raise ValueError(f"OMPL seed {seed}: must be a positive integer (0 means 'random' to OMPL)")
-    if ou.RNG.getSeed() != seed:
+    level = ou.getLogLevel()
+    ou.setLogLevel(ou.LOG_NONE)
+    try:
         ou.RNG.setSeed(int(seed))
+    finally:
+        ou.setLogLevel(level)
 
 
 def segment_states(a: np.ndarray, b: np.ndarray, resolution: float, difference=None) -> np.ndarray:

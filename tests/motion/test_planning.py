@@ -151,8 +151,8 @@ from robots.config import arm_limits
 L = arm_limits(); mid = (L.position_min + L.position_max) / 2
 ok = lambda q: bool(np.linalg.norm(q - mid) > 0.8)
 d = np.zeros(7); d[0] = 1.5
-out = [plan_joint_path(mid - d, mid + d, ok, (L.position_min, L.position_max), seed=77).waypoints.tolist()
-       for _ in range(2)]
+plan = lambda **seed: plan_joint_path(mid - d, mid + d, ok, (L.position_min, L.position_max), **seed).waypoints.tolist()
+out = [plan(seed=77), plan(), plan(seed=77)]
 print(json.dumps(out))
 """
 
@@ -162,7 +162,8 @@ def test_same_seed_same_paths_across_processes():
             for _ in range(2)]
     first, second = (json.loads(r.stdout) for r in runs)
     assert first == second
-    assert first[0] != first[1]  # the second plan in a process draws new samples
+    assert first[0] != first[1]  # a plan without a seed goes on with the stream
+    assert first[2] == first[0]  # seeding again starts the stream again
 
 
 _LOADED = """
