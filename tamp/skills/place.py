@@ -26,7 +26,7 @@ from collections import Counter
 
 import numpy as np
 
-from robots.kinematics import rot_z, shoulder_distance, transform, yaw_of
+from robots.kinematics import rot_z, shoulder_distance, transform, wrap_angle, yaw_of
 from tamp.grasps import APPROACH_DISTANCE, RELEASE_MIN_OPENING, RELEASE_OPENING
 from tamp.motion.planning import IsValid, PlanningFailure
 from tamp.skills.alongside import run_alongside
@@ -308,7 +308,7 @@ def place_yaws(yaws: list[float], keep: float, free_yaw: bool, riders: bool) -> 
     cabinet slot from any pose and was unstacked rider by rider, 3 re-plans (generated n15 H4
     seed 10690, ``hrl``)."""
     def off(y: float) -> float:
-        return abs(np.angle(np.exp(1j * (y - keep))))
+        return abs(wrap_angle(y - keep))
 
     ordered = sorted(yaws, key=off)
     if free_yaw and riders:
@@ -327,10 +327,11 @@ def _table_order(world, matched: list[np.ndarray], others: list[np.ndarray], bas
     if surface != "table":
         return [*matched, *others]
     here = side_of(world, base0)
-    near = [b for b in matched if side_of(world, b) == here]
-    if len(near) == len(matched):
+    on_side = [side_of(world, b) == here for b in matched]
+    if all(on_side):
         return [*matched, *others]
-    far = [b for b in matched if side_of(world, b) != here]
+    near = [b for b, ok in zip(matched, on_side, strict=True) if ok]
+    far = [b for b, ok in zip(matched, on_side, strict=True) if not ok]
     return [*near, *[b for b in others if side_of(world, b) == here], *far, *others]
 
 
