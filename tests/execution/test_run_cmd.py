@@ -1,9 +1,12 @@
 """``tamp run`` as a command: a blocked slot is answered with another slot (a re-plan record), bad input
-exits 2 with one line, and the same scene and seed give the same report in fresh processes."""
+exits 2 with one line, and the same scene and seed give the same report in fresh processes and
+within one."""
 
 import json
 import subprocess
 import sys
+
+import pytest
 
 from scenes.layout_sim import generate_sim_scene, scene_from_categories
 from tamp.commands.run_cmd import main
@@ -75,3 +78,18 @@ def test_same_seed_gives_the_same_report_and_a_gif(tmp_path):
 
     frames = iio.imread(gif, index=None)
     assert frames.shape[0] > 10 and frames.shape[-1] in (3, 4)
+
+
+@pytest.mark.slow
+def test_two_runs_of_one_seed_in_one_process_give_the_same_report():
+    # an 8-object scene whose runs sample paths: before seed_planners started OMPL's stream again
+    # on every call, the second run here went on with the first's stream (78.734 s, then 78.498 s)
+    from tamp.execution.runner import RunOptions, execute_scene
+
+    scene = generate_sim_scene(8, 4, 10823)
+    reports = []
+    for _ in range(2):
+        d = execute_scene(scene, RunOptions(method="relax", seed=3, progress=False)).to_dict()
+        d.pop("wall")
+        reports.append(d)
+    assert reports[0]["actions"] and reports[0] == reports[1]

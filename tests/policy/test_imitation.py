@@ -10,11 +10,18 @@ import pytest
 import torch
 
 from tamp.policy.batch import make_batch
-from tamp.policy.imitation import agreement, demonstrate, demonstrations, imitation_loss, start_layers_of
+from tamp.policy.imitation import (
+    agreement,
+    demonstrate,
+    demonstrations,
+    imitation_loss,
+    start_layers_of,
+)
 from tamp.policy.reachable import best_reachable
 from tamp.policy.stacking_env import StackingEnv
 from tamp.policy.training import TrainConfig, Trainer, stage_of
-from tests.policy.conftest import problem_of, tiny_policy
+
+from .conftest import problem_of, tiny_policy
 
 PAPER = dict(relaxation_hint=False, priors=False, close_action=False, semantic_rule=True, layer_rule=True)
 
@@ -100,7 +107,7 @@ def test_policies_with_an_early_close_cannot_imitate():
 
 
 def test_stage_zero_comes_first_and_counts_in_the_steps(tmp_path):
-    from tests.policy.test_training import TINY, tiny_config
+    from .test_training import TINY, tiny_config
 
     cfg = tiny_config(policy=TINY.__class__(**{**TINY.__dict__, **PAPER}), imitation_steps=3, stage2_steps=2,
                       imitation_batch=8, eval_every=5)
