@@ -4,7 +4,8 @@ and how often their greedy choice is the search's (tamp.policy.imitation.agreeme
 Usage: python scripts/imitation_probe.py --checkpoints hrl=tamp/policies/hrl_default.pt capam=runs/capam.pt \
     --settings 30x6 40x7 50x8 --scenes 20 --width 16 -o probe.json
 
-On the first ``--scenes`` test scenes per setting, one torch thread. ``kind=path`` names the
+On the first ``--scenes`` test scenes per setting, one torch thread; gaps over the scenes exact
+proves optimal (their count is in the JSON). ``kind=path`` names the
 policy kind (hrl, capam, amrl) and its checkpoint. The agreement counts, teacher-forced along each
 demonstration, the decisions with more than one allowed action: opening a stack, and choosing
 what goes on the open one. Writes JSON atomically and prints a markdown table.
@@ -12,15 +13,15 @@ what goes on the open one. Writes JSON atomically and prints a markdown table.
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
 import numpy as np
+from mdp_ceiling import beam_parser, checked_settings
 
 from tamp.atomic_write import write_json_atomic
 from tamp.policy.config import POLICY_KINDS
-from tamp.policy.scene_pool import parse_settings, problems_for
+from tamp.policy.scene_pool import problems_for
 
 
 def parse_checkpoints(texts: list[str]) -> list[tuple[str, str, Path]]:
@@ -37,21 +38,16 @@ def parse_checkpoints(texts: list[str]) -> list[tuple[str, str, Path]]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = beam_parser(__doc__.splitlines()[0], 20, 16, "JSON file for the results")
     parser.add_argument("--checkpoints", nargs="+", required=True, help="kind=path, e.g. hrl=tamp/policies/hrl_default.pt")
-    parser.add_argument("--settings", nargs="+", default=["30x6", "40x7", "50x8"], help="n x H, e.g. 50x8")
-    parser.add_argument("--scenes", type=int, default=20)
-    parser.add_argument("--width", type=int, default=16, help="beam width of the demonstrations")
-    parser.add_argument("-o", "--out", help="JSON file for the results")
     args = parser.parse_args(argv)
+    settings = checked_settings(args)
+    if settings is None:
+        return 2
     try:
-        settings = parse_settings(args.settings)
         checkpoints = parse_checkpoints(args.checkpoints)
     except ValueError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    if args.scenes < 1 or args.width < 1:
-        print("error: need --scenes >= 1 and --width >= 1", file=sys.stderr)
+        print(f"error: --checkpoints: {exc}", file=sys.stderr)
         return 2
     import torch
 
@@ -66,14 +62,18 @@ def main(argv: list[str] | None = None) -> int:
     print("|---|---|---|---|---|")
     for n, h in settings:
         problems = problems_for("test", n, h, args.scenes)
-        optimum = np.array([solve_problem(p, "exact").plan_time_s for p in problems])
+        exact = [solve_problem(p, "exact") for p in problems]
+        proven = np.array([bool(e.info.get("optimal", False)) for e in exact])
+        optimum = np.array([e.plan_time_s for e in exact])
         rows = {}
         for label, kind, path, policy in policies:
             times = np.array([solve_problem(p, kind, options={"checkpoint": str(path)}).plan_time_s for p in problems])
             agreed = agreement(policy, demonstrations(policy, problems, args.width))
-            rows[label] = {"gap_pct": float(100 * np.mean(times / optimum - 1)), "agreement": agreed}
+            gap = float(100 * np.mean(times[proven] / optimum[proven] - 1)) if proven.any() else None
+            rows[label] = {"gap_pct": gap, "proven_scenes": int(proven.sum()), "agreement": agreed}
             share = {k: a / max(d, 1) for k, (a, d) in agreed.items()}
-            print(f"| {n} x {h} | {label} | {rows[label]['gap_pct']:.2f} % | {share['open']:.3f} | {share['continue']:.3f} |", flush=True)
+            shown = "-" if gap is None else f"{gap:.2f} %"
+            print(f"| {n} x {h} | {label} | {shown} | {share['open']:.3f} | {share['continue']:.3f} |", flush=True)
         out["settings"][f"{n}x{h}"] = rows
     if args.out:
         write_json_atomic(args.out, out)

@@ -35,20 +35,36 @@ MDPS = {
 POLICIES = ("hrl", "capam", "amrl")
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def beam_parser(description: str, scenes: int, width: int, out_help: str) -> argparse.ArgumentParser:
+    """The options of the scripts that run a beam search on test scenes: --settings, --scenes,
+    --width, -o (scripts/mdp_ceiling.py, scripts/imitation_probe.py)."""
+    parser = argparse.ArgumentParser(description=description)
     parser.add_argument("--settings", nargs="+", default=["30x6", "40x7", "50x8"], help="n x H, e.g. 50x8")
-    parser.add_argument("--scenes", type=int, default=10)
-    parser.add_argument("--width", type=int, default=64, help="beam width")
-    parser.add_argument("-o", "--out", help="JSON file for per-scene times and the summary")
-    args = parser.parse_args(argv)
+    parser.add_argument("--scenes", type=int, default=scenes)
+    parser.add_argument("--width", type=int, default=width, help="beam width")
+    parser.add_argument("-o", "--out", help=out_help)
+    return parser
+
+
+def checked_settings(args: argparse.Namespace) -> list[tuple[int, int]] | None:
+    """``--settings`` as (n, H) pairs, or None after one ``error:`` line (a bad setting, or
+    --scenes / --width below 1)."""
     try:
         settings = parse_settings(args.settings)
     except ValueError as exc:
         print(f"error: --settings: {exc}", file=sys.stderr)
-        return 2
+        return None
     if args.scenes < 1 or args.width < 1:
         print("error: need --scenes >= 1, --width >= 1", file=sys.stderr)
+        return None
+    return settings
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = beam_parser(__doc__.splitlines()[0], 10, 64, "JSON file for per-scene times and the summary")
+    args = parser.parse_args(argv)
+    settings = checked_settings(args)
+    if settings is None:
         return 2
     import torch
 

@@ -8,13 +8,18 @@ import pytest
 from tamp.policy.learned_method import default_checkpoint
 
 
+@pytest.fixture(autouse=True)
+def _options_from_mdp_ceiling(load_script):
+    load_script("mdp_ceiling")  # the script takes its options and their checks from there
+
+
 def test_gaps_and_agreements_are_written_per_setting(tmp_path, capsys, load_script):
     out = tmp_path / "p.json"
     ck = f"capam={default_checkpoint('capam')}"
     assert load_script("imitation_probe").main(["--checkpoints", ck, "--settings", "10x4", "--scenes", "2",
                                                 "--width", "4", "-o", str(out)]) == 0
     row = json.loads(out.read_text())["settings"]["10x4"][ck]
-    assert row["gap_pct"] >= -1e-9
+    assert row["proven_scenes"] == 2 and row["gap_pct"] >= -1e-9
     for agreed, decisions in row["agreement"].values():
         assert 0 <= agreed <= decisions
     assert sum(d for _, d in row["agreement"].values()) > 0
