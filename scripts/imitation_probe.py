@@ -20,6 +20,7 @@ import numpy as np
 from mdp_ceiling import beam_parser, checked_settings
 
 from tamp.atomic_write import write_json_atomic
+from tamp.errors import TampInputError
 from tamp.policy.config import POLICY_KINDS
 from tamp.policy.scene_pool import problems_for
 
@@ -44,11 +45,6 @@ def main(argv: list[str] | None = None) -> int:
     settings = checked_settings(args)
     if settings is None:
         return 2
-    try:
-        checkpoints = parse_checkpoints(args.checkpoints)
-    except ValueError as exc:
-        print(f"error: --checkpoints: {exc}", file=sys.stderr)
-        return 2
     import torch
 
     from tamp.grouping import solve_problem
@@ -56,7 +52,11 @@ def main(argv: list[str] | None = None) -> int:
     from tamp.policy.imitation import agreement, demonstrations
 
     torch.set_num_threads(1)
-    policies = [(label, kind, path, load_policy(path, kind)) for label, kind, path in checkpoints]
+    try:
+        policies = [(label, kind, path, load_policy(path, kind)) for label, kind, path in parse_checkpoints(args.checkpoints)]
+    except (ValueError, TampInputError) as exc:
+        print(f"error: --checkpoints: {exc}", file=sys.stderr)
+        return 2
     out: dict = {"width": args.width, "settings": {}}
     print("| n x H | checkpoint | gap to the optimum | agrees when opening | agrees when continuing |")
     print("|---|---|---|---|---|")

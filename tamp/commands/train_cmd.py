@@ -123,8 +123,6 @@ def _run(args: argparse.Namespace) -> int:
         threads=args.threads,
         init_from=args.init_from or "",
     )
-    if args.imitation_steps and policy.close_action:
-        raise TampInputError("--imitation-steps: the demonstrations have no early close; add --no-close-action (or --paper)")
     if args.resume and not (Path(args.out) / "checkpoint.pt").is_file():
         raise TampInputError(f"--resume: {args.out}/checkpoint.pt does not exist; drop --resume to start a new run")
     trainer = Trainer(cfg, args.out, resume=args.resume, progress=not args.quiet)

@@ -35,9 +35,16 @@ class Demonstration:
     plan_time_s: float
 
 
-def start_layers_of(policy: GroupingPolicy, problems: list[GroupingProblem], hint_rounds: int = 0) -> list[tuple[int, ...]]:
+def _rounds(policy: GroupingPolicy, hint_rounds: int | None) -> int:
+    return policy.cfg.hint_rounds if hint_rounds is None else hint_rounds
+
+
+def start_layers_of(policy: GroupingPolicy, problems: list[GroupingProblem],
+                    hint_rounds: int | None = None) -> list[tuple[int, ...]]:
     """Each problem's start layers as the policy decodes them: its high level's greedy Eq. 12
-    layers (hrl), or Algorithm 1's (amrl, capam)."""
+    layers (hrl), or Algorithm 1's (amrl, capam). ``hint_rounds`` (here and below): the
+    relaxation hint's repair rounds, by default the policy's own."""
+    hint_rounds = _rounds(policy, hint_rounds)
     out: list[tuple[int, ...]] = []
     with torch.no_grad():
         for k in range(0, len(problems), 32):
@@ -55,8 +62,8 @@ def demonstrate(problem: GroupingProblem, start_layer: tuple[int, ...], width: i
     return Demonstration(problem, start_layer, found.actions, found.plan_time_s)
 
 
-def demonstrations(policy: GroupingPolicy, problems: list[GroupingProblem], width: int, *, hint_rounds: int = 0,
-                   progress: bool = False) -> list[Demonstration]:
+def demonstrations(policy: GroupingPolicy, problems: list[GroupingProblem], width: int, *,
+                   hint_rounds: int | None = None, progress: bool = False) -> list[Demonstration]:
     """Demonstrations of every problem in the policy's own MDP (its start layers and masks)."""
     from tqdm import tqdm
 
@@ -68,13 +75,14 @@ def demonstrations(policy: GroupingPolicy, problems: list[GroupingProblem], widt
     ]
 
 
-def imitation_loss(policy: GroupingPolicy, demos: list[Demonstration], hint_rounds: int = 0) -> torch.Tensor:
-    """Mean cross-entropy of the low level's masked logits with the demonstrated actions, per
-    decision, teacher-forced (the episode follows the demonstration, not the policy)."""
+def imitation_loss(policy: GroupingPolicy, demos: list[Demonstration], hint_rounds: int | None = None) -> torch.Tensor:
+    """Mean cross-entropy of the low level's masked logits with the demonstrated actions, per step
+    of the episodes (a forced step, with one allowed action, adds 0 and counts), teacher-forced:
+    the episode follows the demonstration, not the policy."""
     cfg = policy.cfg
     if cfg.close_action:
         raise ValueError("demonstrations have no early close; imitate with close_action off")
-    batch = make_batch([d.problem for d in demos], hint_rounds=hint_rounds)
+    batch = make_batch([d.problem for d in demos], hint_rounds=_rounds(policy, hint_rounds))
     b, n = batch.valid.shape
     start = torch.zeros(b, n, dtype=torch.long)
     steps = max(len(d.actions) for d in demos)
@@ -85,19 +93,19 @@ def imitation_loss(policy: GroupingPolicy, demos: list[Demonstration], hint_roun
     env = StackingEnv(batch, start, semantic_rule=cfg.semantic_rule, layer_rule=cfg.layer_rule)
     cache = policy.stacking.encode(batch, start)
     total = torch.zeros(())
-    decisions = 0
+    counted = 0
     for t in range(steps):
-        active = env.free.any(dim=1)
+        active = env.free.any(dim=1)  # finished and padded scenes take the no-op and do not count
         logp = torch.log_softmax(policy.stacking.logits(cache, env), dim=-1)
         chosen = logp.gather(1, teacher[:, t : t + 1]).squeeze(1)
-        # a step with a single allowed action teaches nothing (its log-probability is 0)
         total = total - torch.where(active, chosen, torch.zeros_like(chosen)).sum()
-        decisions += int(active.sum())
+        counted += int(active.sum())
         env.step(teacher[:, t])
-    return total / max(decisions, 1)
+    return total / max(counted, 1)
 
 
-def agreement(policy: GroupingPolicy, demos: list[Demonstration], hint_rounds: int = 0) -> dict[str, tuple[int, int]]:
+def agreement(policy: GroupingPolicy, demos: list[Demonstration],
+              hint_rounds: int | None = None) -> dict[str, tuple[int, int]]:
     """How often the policy's greedy choice is the demonstrated one, teacher-forced, at the
     decisions with more than one allowed action: ``{"open": (agreed, decisions), "continue": ...}``
     (opening a stack, and choosing what goes on the open one)."""
@@ -105,7 +113,7 @@ def agreement(policy: GroupingPolicy, demos: list[Demonstration], hint_rounds: i
     counts = {"open": [0, 0], "continue": [0, 0]}
     with torch.no_grad():
         for d in demos:
-            batch = make_batch([d.problem], hint_rounds=hint_rounds)
+            batch = make_batch([d.problem], hint_rounds=_rounds(policy, hint_rounds))
             start = torch.tensor([d.start_layer], dtype=torch.long)
             env = StackingEnv(batch, start, semantic_rule=cfg.semantic_rule, layer_rule=cfg.layer_rule)
             cache = policy.stacking.encode(batch, start)

@@ -72,6 +72,8 @@ def beam_search(problem: GroupingProblem, start_layer: torch.Tensor, width: int 
     high-level layers, Eq. 17) under the given masks; see best_reachable."""
     if width < 1:
         raise ValueError(f"width must be >= 1, got {width}")
+    if tuple(start_layer.shape) != (1, problem.m):
+        raise ValueError(f"start_layer must have shape (1, {problem.m}), got {tuple(start_layer.shape)}")
     model, m = arc_model(problem), problem.m
     env = StackingEnv(make_batch([problem]), start_layer, semantic_rule=semantic_rule, layer_rule=layer_rule)
     while not env.all_done:

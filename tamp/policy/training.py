@@ -73,6 +73,17 @@ class TrainConfig:
     threads: int = 1
     init_from: str = ""  # checkpoint whose weights the run started from ("" = fresh)
 
+    def __post_init__(self) -> None:
+        if self.imitation_steps:
+            if self.policy.close_action:
+                raise TampInputError("--imitation-steps: the demonstrations have no early close; "
+                                     "add --no-close-action (or --paper)")
+            if self.policy.high_level and self.stage1_steps:
+                raise TampInputError("--imitation-steps: stage 0 imitates under the high level's layers, which stage 1 "
+                                     "then retrains; pass --stage1-steps 0 with --init-from a trained hrl")
+            if self.imitation_batch < 1 or self.imitation_width < 1:
+                raise TampInputError("--imitation-steps: need an imitation batch and a beam width of at least 1")
+
     def to_dict(self) -> dict[str, Any]:
         d = asdict(self)
         d["policy"] = self.policy.to_dict()
@@ -85,7 +96,6 @@ class TrainConfig:
         d["policy"] = PolicyConfig.from_dict(d["policy"])
         d["eval_settings"] = tuple(tuple(s) for s in d["eval_settings"])
         d.setdefault("chain_fraction", 0.0)  # configs written before the field trained on the uniform mix
-        d.setdefault("imitation_steps", 0)  # configs written before stage 0 existed
         return TrainConfig(**d)
 
     @property
@@ -160,8 +170,11 @@ class Trainer:
     def _resume(self) -> None:
         payload = read_checkpoint(self.checkpoint)
         saved = TrainConfig.from_dict(payload["meta"]["train_config"])
-        if saved.policy != self.cfg.policy or saved.seed != self.cfg.seed:
-            raise TampInputError(f"{self.checkpoint}: was trained with another policy config or seed; resume with the same options")
+        stages = ("imitation_steps", "imitation_width", "imitation_batch", "stage1_steps")
+        if saved.policy != self.cfg.policy or saved.seed != self.cfg.seed \
+                or any(getattr(saved, f) != getattr(self.cfg, f) for f in stages):
+            raise TampInputError(f"{self.checkpoint}: was trained with another policy config, seed or stage 0 / stage 1 "
+                                 "options; resume with the same options")
         self.policy.load_state_dict(payload["state_dict"])
         self.opt_low.load_state_dict(payload["opt_low"])
         if self.opt_high is not None:
@@ -194,7 +207,8 @@ class Trainer:
         return float(np.mean(times)), float(np.mean(groups))
 
     def demos(self) -> list[Demonstration]:
-        """The pool's demonstrations (searched once per run, when stage 0 first needs them)."""
+        """The pool's demonstrations, searched when stage 0 first needs them (again after a
+        resume inside stage 0: the same search, its time counted again)."""
         if self._demos is None:
             self._demos = demonstrations(self.policy, self.pool, self.cfg.imitation_width,
                                          hint_rounds=self.cfg.policy.hint_rounds, progress=self.progress)

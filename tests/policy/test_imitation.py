@@ -4,11 +4,13 @@ teacher-forced cross-entropy, and a few steps of it make the greedy decode follo
 from __future__ import annotations
 
 import csv
+import dataclasses
 import math
 
 import pytest
 import torch
 
+from tamp.errors import TampInputError
 from tamp.policy.batch import make_batch
 from tamp.policy.imitation import (
     agreement,
@@ -120,4 +122,37 @@ def test_stage_zero_comes_first_and_counts_in_the_steps(tmp_path):
     rows = list(csv.DictReader((tmp_path / "train_log.csv").open()))
     assert [r["stage"] for r in rows] == ["0", "0", "0", "0", "2", "2"]  # row 0: the evaluation before training
     assert all(math.isfinite(float(r["loss"])) for r in rows[1:4])
-    assert TrainConfig.from_dict({k: v for k, v in cfg.to_dict().items() if k != "imitation_steps"}).imitation_steps == 0
+    old = {k: v for k, v in cfg.to_dict().items() if not k.startswith("imitation_")}  # a config from before stage 0
+    assert TrainConfig.from_dict(old).imitation_steps == 0
+
+
+def test_a_resume_with_other_stage_options_is_refused(tmp_path):
+    from .test_training import TINY, tiny_config
+
+    cfg = tiny_config(policy=TINY.__class__(**{**TINY.__dict__, **PAPER}), imitation_steps=2, stage2_steps=0,
+                      imitation_batch=8, eval_every=5)
+    Trainer(cfg, tmp_path, progress=False).run()
+    for change in ({"imitation_steps": 0}, {"imitation_width": 4}, {"imitation_batch": 4}):
+        with pytest.raises(TampInputError, match="stage 0 / stage 1 options"):
+            Trainer(dataclasses.replace(cfg, stage2_steps=2, **change), tmp_path, resume=True, progress=False)
+    resumed = Trainer(dataclasses.replace(cfg, stage2_steps=2), tmp_path, resume=True, progress=False)
+    assert resumed.step == 2 and stage_of(resumed.cfg, resumed.step) == 2
+
+
+def test_stage_zero_settings_that_cannot_work_are_refused_before_any_search():
+    from .test_training import TINY, tiny_config
+
+    paper = TINY.__class__(**{**TINY.__dict__, **PAPER})
+    with pytest.raises(TampInputError, match="no early close"):
+        tiny_config(policy=TINY.__class__(**{**TINY.__dict__, "close_action": True}), imitation_steps=2)
+    with pytest.raises(TampInputError, match="--stage1-steps 0"):
+        tiny_config(policy=dataclasses.replace(paper, kind="hrl"), imitation_steps=2, stage1_steps=3)
+    with pytest.raises(TampInputError, match="at least 1"):
+        tiny_config(policy=paper, imitation_steps=2, imitation_batch=0)
+    assert tiny_config(policy=dataclasses.replace(paper, kind="hrl"), imitation_steps=2, stage1_steps=0).imitation_steps == 2
+
+
+def test_a_search_under_start_layers_of_the_wrong_shape_is_refused():
+    problem = problem_of(9, 3, 1)
+    with pytest.raises(ValueError, match="shape"):
+        demonstrate(problem, (1,) * (problem.m + 1), 4, semantic_rule=True, layer_rule=True)

@@ -26,6 +26,15 @@ def test_gaps_and_agreements_are_written_per_setting(tmp_path, capsys, load_scri
     assert "| 10 x 4 | capam=" in capsys.readouterr().out
 
 
+def test_a_checkpoint_of_another_kind_or_no_checkpoint_at_all_gets_an_error_line(tmp_path, capsys, load_script):
+    junk = tmp_path / "junk.pt"
+    junk.write_bytes(b"not a checkpoint")
+    for spec in (f"hrl={default_checkpoint('capam')}", f"hrl={junk}"):
+        assert load_script("imitation_probe").main(["--checkpoints", spec, "--settings", "10x4", "--scenes", "1"]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("error: --checkpoints: ") and err.count("\n") == 1, err
+
+
 @pytest.mark.parametrize("argv", [["--checkpoints", "foo=x.pt"], ["--checkpoints", "hrl=/no/such.pt"],
                                   ["--checkpoints", "hrl"], ["--checkpoints", f"hrl={default_checkpoint('hrl')}", "--settings", "3x5"],
                                   ["--checkpoints", f"hrl={default_checkpoint('hrl')}", "--width", "0"]])
