@@ -275,6 +275,8 @@ def load_scene(path: str | Path) -> Scene:
         raise TampInputError(f"{p}: no such scene file; check the path") from None
     except OSError as exc:
         raise TampInputError(f"{p}: cannot read ({exc.strerror})") from None
+    except UnicodeDecodeError as exc:
+        raise TampInputError(f"{p}: not UTF-8 text (byte {exc.start}); a scene file is tamp-scene/1 JSON") from None
     try:
         data = json.loads(text)
     except json.JSONDecodeError as exc:

@@ -7,6 +7,7 @@ is parsed, before any work), seeds, `tamp train` / benchmark / view flags, metho
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import pytest
 
@@ -26,9 +27,20 @@ def files(tmp_path_factory):
         "file": str(root / "plain.txt"),
         "dir": str(root / "a_dir"),
         "new": str(root / "new"),
+        "binary": str(root / "binary.json"),
     }
     (root / "plain.txt").write_text("not a folder\n")
     (root / "a_dir").mkdir()
+    (root / "binary.json").write_bytes(b"\xff\xfe garbage")
+    sim = json.loads(Path(paths["sim"]).read_text())
+    for name, slots in (("no_slots", None), ("empty_slots", {}), ("text_slots", "x")):
+        d = json.loads(json.dumps(sim))
+        if slots is None:
+            del d["layout"]["slots"]
+        else:
+            d["layout"]["slots"] = slots
+        (root / f"{name}.json").write_text(json.dumps(d))
+        paths[name] = str(root / f"{name}.json")
     return paths
 
 
@@ -77,6 +89,15 @@ CASES = [
     ]],
     (TRAIN + ["--imitation-steps", "2"], "--imitation-steps: the demonstrations have no early close; add --no-close-action"),
     (TRAIN + ["--dim", "30"], "30 must be a multiple of 4"),
+    (TRAIN + ["--pool-size", "4"], "--pool-size 4 is below --batch-scenes 16"),
+    # 7. scene files: not UTF-8 text; a sim layout whose slots are missing or not a slot per object
+    *[(argv, "binary.json: not UTF-8 text") for argv in (
+        ["run", "{binary}"], ["group", "{binary}"], ["task", "{binary}"], ["relations", "{binary}"],
+        ["scene", "validate", "{binary}"], ["batch", "run", "{binary}", "--methods", "heuristic", "--out", "{new}/b"])],
+    *[(["run", "{" + name + "}"], needle) for name, needle in (
+        ("no_slots", "layout is missing 'slots'"), ("empty_slots", "layout.slots has no slot for"),
+        ("text_slots", "layout.slots must map object ids"))],
+    (["batch", "run", "{empty_slots}", "--methods", "heuristic", "--out", "{new}/b"], "layout.slots has no slot for"),
     # 8. benchmark flags
     *[(["bench-motion", "--time-limit", v], "argument --time-limit: ") for v in ("0", "-1", "nan")],
     *[(["bench", "--scenes", "1", "--workers", v], "argument --workers: ") for v in ("0", "-2")],

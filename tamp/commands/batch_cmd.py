@@ -70,6 +70,7 @@ def scene_files(inputs: list[str]) -> list[Path]:
 
 
 def _load_scenes(inputs: list[str]) -> list[tuple[str, dict]]:
+    from tamp.execution.runner import check_sim_scene
     from tamp.scene import load_scene, scene_to_dict
 
     seen: dict[str, Path] = {}
@@ -79,9 +80,7 @@ def _load_scenes(inputs: list[str]) -> list[tuple[str, dict]]:
             raise TampInputError(f"{path}: same file name as {seen[path.stem]}; task ids use the file stem, rename one")
         seen[path.stem] = path
         scene = load_scene(path)
-        if (scene.layout or {}).get("kind") != "sim":
-            raise TampInputError(f"{path}: scene has no simulator layout; generate one with "
-                                 "`tamp scene generate ... --layout sim`")
+        check_sim_scene(scene, str(path))
         out.append((str(path), scene_to_dict(scene)))
     return out
 

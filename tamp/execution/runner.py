@@ -33,16 +33,18 @@ class RunOptions:
     progress: bool = True
 
 
-def _require_sim(scene: Scene, source: str) -> None:
+def check_sim_scene(scene: Scene, source: str = "scene") -> None:
+    """What a run needs of a scene before any planning (``tamp run``, ``tamp batch run``): a simulator
+    layout that passes scenes.sim_validation (fields, geometry, footprints, a slot per object) and
+    slot centres on the cabinet top. Raises TampInputError naming the field and the fix."""
+    from scenes.sim_validation import validate_sim_scene
+
     if not scene.layout or scene.layout.get("kind") != "sim":
         raise TampInputError(f"{source}: scene has no simulator layout; generate one with "
                              "`tamp scene generate ... --layout sim`")
-
-
-def _check_slots(world, source: str) -> None:
-    """Every slot centre must lie on the cabinet top."""
-    cab = world.layout.cabinet
-    for oid, (x, y) in sorted(world.layout.slots.items()):
+    layout = validate_sim_scene(scene, source)
+    cab = layout.cabinet
+    for oid, (x, y) in sorted(layout.slots.items()):
         if not cab.contains(x, y):
             raise TampInputError(f"{source}: layout.slots.{oid} = [{x}, {y}] is not on the cabinet top "
                                  f"(centre {list(cab.center)}, size {list(cab.size)}); regenerate the layout")
@@ -93,7 +95,7 @@ def execute_scene(scene: Scene, options: RunOptions, source: str = "scene", rela
     from tamp.motion.planning import seed_planners
     from tamp.skills import MotionPlanner
 
-    _require_sim(scene, source)
+    check_sim_scene(scene, source)
     t0 = time.perf_counter()
     if relations is None:
         plan, tp, rel = _plan_with_relations(scene, options.method, options.seed)
@@ -109,7 +111,6 @@ def execute_scene(scene: Scene, options: RunOptions, source: str = "scene", rela
     gif = GifRecorder() if options.gif_path else None
     final: list[CheckRecord] = []
     with World(scene, gui=options.gui, source=source) as world:
-        _check_slots(world, source)
         steps = StepRunner(world, gif=gif)
         mp = MotionPlanner(world, planner=options.planner, time_limit=options.time_limit)
         executor = ActionExecutor(world, mp, steps)

@@ -74,13 +74,17 @@ class TrainConfig:
     init_from: str = ""  # checkpoint whose weights the run started from ("" = fresh)
 
     def __post_init__(self) -> None:
+        if self.pool_size < self.batch_scenes:
+            raise TampInputError(f"--pool-size {self.pool_size} is below --batch-scenes {self.batch_scenes}: "
+                                 "a step draws that many different scenes; raise the pool or lower the batch")
         if self.imitation_steps:
             if self.policy.close_action:
                 raise TampInputError("--imitation-steps: the demonstrations have no early close; "
                                      "add --no-close-action (or --paper)")
-            if self.policy.high_level and self.stage1_steps:
+            if self.policy.high_level and (self.stage1_steps or not self.init_from):
                 raise TampInputError("--imitation-steps: stage 0 imitates under the high level's layers, which stage 1 "
-                                     "then retrains; pass --stage1-steps 0 with --init-from a trained hrl")
+                                     "then retrains (and which are random untrained); pass --stage1-steps 0 with "
+                                     "--init-from a trained hrl")
             if self.imitation_batch < 1 or self.imitation_width < 1:
                 raise TampInputError("--imitation-steps: need an imitation batch and a beam width of at least 1")
 
@@ -101,6 +105,12 @@ class TrainConfig:
     @property
     def total_steps(self) -> int:
         return self.imitation_steps + (self.stage1_steps if self.policy.high_level else 0) + self.stage2_steps
+
+
+# What a resumed run must repeat: everything that decides its data, stages and updates
+RESUME_SAME = ("policy", "seed", "imitation_steps", "imitation_width", "imitation_batch", "stage1_steps", "batch_scenes",
+               "samples", "lr", "lr_high", "high_every", "n_min", "n_max", "h_min", "h_max", "pool_size", "chain_fraction",
+               "eval_settings", "eval_scenes")
 
 
 def stage_of(cfg: TrainConfig, step: int) -> int:
@@ -170,11 +180,12 @@ class Trainer:
     def _resume(self) -> None:
         payload = read_checkpoint(self.checkpoint)
         saved = TrainConfig.from_dict(payload["meta"]["train_config"])
-        stages = ("imitation_steps", "imitation_width", "imitation_batch", "stage1_steps")
-        if saved.policy != self.cfg.policy or saved.seed != self.cfg.seed \
-                or any(getattr(saved, f) != getattr(self.cfg, f) for f in stages):
-            raise TampInputError(f"{self.checkpoint}: was trained with another policy config, seed or stage 0 / stage 1 "
-                                 "options; resume with the same options")
+        differ = [f for f in RESUME_SAME if getattr(saved, f) != getattr(self.cfg, f)]
+        if differ:
+            what = ", ".join(f"{f} {getattr(saved, f)!r} (now {getattr(self.cfg, f)!r})" for f in differ[:3])
+            raise TampInputError(f"{self.checkpoint}: was trained with other options: {what}; resume with the same "
+                                 "options (only the step counts of stage 2, the time limit, the evaluation and "
+                                 "checkpoint periods and the threads may change)")
         self.policy.load_state_dict(payload["state_dict"])
         self.opt_low.load_state_dict(payload["opt_low"])
         if self.opt_high is not None:

@@ -133,7 +133,7 @@ def test_a_resume_with_other_stage_options_is_refused(tmp_path):
                       imitation_batch=8, eval_every=5)
     Trainer(cfg, tmp_path, progress=False).run()
     for change in ({"imitation_steps": 0}, {"imitation_width": 4}, {"imitation_batch": 4}):
-        with pytest.raises(TampInputError, match="stage 0 / stage 1 options"):
+        with pytest.raises(TampInputError, match=f"other options: {next(iter(change))} "):
             Trainer(dataclasses.replace(cfg, stage2_steps=2, **change), tmp_path, resume=True, progress=False)
     resumed = Trainer(dataclasses.replace(cfg, stage2_steps=2), tmp_path, resume=True, progress=False)
     assert resumed.step == 2 and stage_of(resumed.cfg, resumed.step) == 2
@@ -146,10 +146,13 @@ def test_stage_zero_settings_that_cannot_work_are_refused_before_any_search():
     with pytest.raises(TampInputError, match="no early close"):
         tiny_config(policy=TINY.__class__(**{**TINY.__dict__, "close_action": True}), imitation_steps=2)
     with pytest.raises(TampInputError, match="--stage1-steps 0"):
-        tiny_config(policy=dataclasses.replace(paper, kind="hrl"), imitation_steps=2, stage1_steps=3)
+        tiny_config(policy=dataclasses.replace(paper, kind="hrl"), imitation_steps=2, stage1_steps=3, init_from="x.pt")
+    with pytest.raises(TampInputError, match="--init-from a trained hrl"):
+        tiny_config(policy=dataclasses.replace(paper, kind="hrl"), imitation_steps=2, stage1_steps=0)
     with pytest.raises(TampInputError, match="at least 1"):
         tiny_config(policy=paper, imitation_steps=2, imitation_batch=0)
-    assert tiny_config(policy=dataclasses.replace(paper, kind="hrl"), imitation_steps=2, stage1_steps=0).imitation_steps == 2
+    assert tiny_config(policy=dataclasses.replace(paper, kind="hrl"), imitation_steps=2, stage1_steps=0,
+                       init_from="x.pt").imitation_steps == 2
 
 
 def test_a_search_under_start_layers_of_the_wrong_shape_is_refused():

@@ -68,20 +68,30 @@ def test_resume_continues_exactly_like_an_uninterrupted_run(tmp_path):
 
 def test_resume_with_another_config_is_refused(tmp_path):
     Trainer(tiny_config(stage2_steps=1), tmp_path, progress=False).run()
-    with pytest.raises(TampInputError, match="another policy config"):
+    with pytest.raises(TampInputError, match=r"other options: seed 0 \(now 5\)"):
         Trainer(tiny_config(seed=5), tmp_path, resume=True, progress=False)
+    for change in ({"pool_size": 32}, {"lr": 1e-2}, {"eval_scenes": 2}, {"n_max": 12}):  # data and updates
+        with pytest.raises(TampInputError, match=f"other options: {next(iter(change))} "):
+            Trainer(tiny_config(**change), tmp_path, resume=True, progress=False)
+    more = Trainer(tiny_config(stage2_steps=3, max_wall_s=60.0, eval_every=7, threads=2), tmp_path, resume=True, progress=False)
+    assert more.step == 1  # longer, with another time limit, evaluation period and thread count
 
 
 def test_training_scenes_follow_the_configured_generator_mix(tmp_path):
     from tamp.dag import longest_chain
     from tamp.generator import dataset
 
-    uniform = Trainer(tiny_config(chain_fraction=0.0, pool_size=4), tmp_path / "u", progress=False)
-    chained = Trainer(tiny_config(chain_fraction=1.0, pool_size=4), tmp_path / "c", progress=False)
+    uniform = Trainer(tiny_config(chain_fraction=0.0, pool_size=4, batch_scenes=4), tmp_path / "u", progress=False)
+    chained = Trainer(tiny_config(chain_fraction=1.0, pool_size=4, batch_scenes=4), tmp_path / "c", progress=False)
     assert [p.scene for p in uniform.eval_problems] == list(dataset("val", 8, 3, 4, chain_fraction=0.0))
     assert [p.scene for p in chained.eval_problems] == list(dataset("val", 8, 3, 4, chain_fraction=1.0))
     for p in chained.pool:  # everything from the H chain: as many categories as the scene's height
         assert len({o.category for o in p.scene.objects}) == longest_chain(p.support.astype(int))
+
+
+def test_a_pool_smaller_than_a_batch_is_refused_before_any_work():
+    with pytest.raises(TampInputError, match="--pool-size 4 is below --batch-scenes 8"):
+        tiny_config(pool_size=4)
 
 
 def test_configs_from_before_the_generator_mix_read_as_the_uniform_mix():
