@@ -82,9 +82,9 @@ class TrainConfig:
                 raise TampInputError("--imitation-steps: the demonstrations have no early close; "
                                      "add --no-close-action (or --paper)")
             if self.policy.high_level and (self.stage1_steps or not self.init_from):
-                raise TampInputError("--imitation-steps: stage 0 imitates under the high level's layers, which stage 1 "
-                                     "then retrains (and which are random untrained); pass --stage1-steps 0 with "
-                                     "--init-from a trained hrl")
+                raise TampInputError("--imitation-steps: stage 0 searches its demonstrations under the high level's "
+                                     "layers, so the high level must be trained already and not retrained: pass "
+                                     "--stage1-steps 0 with --init-from a trained hrl")
             if self.imitation_batch < 1 or self.imitation_width < 1:
                 raise TampInputError("--imitation-steps: need an imitation batch and a beam width of at least 1")
 
