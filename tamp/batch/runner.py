@@ -63,6 +63,16 @@ def check_backend(backend: str, address: str | None) -> None:
             raise TampInputError("--backend ray: ray is not installed; pip install -e '.[ray]' (or use --backend local)")
 
 
+SETTING_FLAGS = {"planner": "--planner", "time_limit": "--time-limit", "timeout_s": "--timeout", "base_seed": "--seed",
+                 "time_model": "--time-model"}
+
+
+def _shown(value) -> str:
+    if value is None:
+        return "none"
+    return "a fitted model" if isinstance(value, dict) else repr(value)
+
+
 def check_manifest(out_dir: str | Path, settings: RunSettings, resume: bool) -> None:
     """Refuse to mix experiments: a folder with results needs --resume and the same settings."""
     path = Path(out_dir) / "batch.json"
@@ -75,9 +85,12 @@ def check_manifest(out_dir: str | Path, settings: RunSettings, resume: bool) -> 
             old = json.loads(path.read_text())
         except (OSError, json.JSONDecodeError) as exc:
             raise TampInputError(f"{path}: unreadable batch manifest ({exc}); choose another --out") from None
-        if old.get("settings") != settings.to_dict():
-            raise TampInputError(f"--resume {out_dir}: the batch was started with settings {old.get('settings')}, "
-                                 f"not {settings.to_dict()}; use the same options or another --out")
+        saved, now = old.get("settings") or {}, settings.to_dict()
+        if saved != now:
+            differ = [k for k in now if saved.get(k) != now[k]] or sorted(set(saved) - set(now))
+            what = ", ".join(f"{SETTING_FLAGS.get(k, k)} {_shown(saved.get(k))} (now {_shown(now.get(k))})" for k in differ)
+            raise TampInputError(f"--resume {out_dir}: the batch was started with {what}; "
+                                 "use the same options or another --out")
 
 
 def run_batch(tasks: Sequence[BatchTask], out_dir: str | Path, *, backend: str = "local", workers: int | None = None,

@@ -78,8 +78,11 @@ def test_a_used_folder_needs_resume_and_the_same_settings(tmp_path):
 
     (tmp_path / "batch.json").write_text(json.dumps({"settings": RunSettings().to_dict()}))
     check_manifest(tmp_path, RunSettings(), resume=True)
-    with pytest.raises(TampInputError, match="settings"):
+    with pytest.raises(TampInputError, match=r"started with --time-limit 1.0 \(now 2.0\); use the same options"):
         check_manifest(tmp_path, RunSettings(time_limit=2.0), resume=True)
+    (tmp_path / "batch.json").write_text(json.dumps({"settings": RunSettings(timeout_s=300.0).to_dict()}))
+    with pytest.raises(TampInputError, match=r"started with --timeout 300.0 \(now none\)"):
+        check_manifest(tmp_path, RunSettings(), resume=True)
 
 
 def test_workers_are_capped_by_tasks_and_cores():
