@@ -277,7 +277,7 @@ class Trainer:
                 writer.writeheader()
             writer.writerow({k: row.get(k, "") for k in LOG_FIELDS})
 
-    def run(self) -> dict[str, float]:
+    def run(self) -> dict[str, float | int]:
         """Train to ``total_steps`` (or ``max_wall_s``), logging, evaluating and checkpointing."""
         from tqdm import tqdm
 
@@ -314,4 +314,5 @@ class Trainer:
         if not last or last.get("step") != self.step:
             eval_t, eval_g = self.evaluate()
             last = {"step": self.step, "eval_T": eval_t, "eval_ratio_heuristic": eval_t / self.eval_heuristic, "eval_groups": eval_g}
-        return {k: float(v) for k, v in last.items() if isinstance(v, (int, float)) and not math.isnan(float(v))}
+        return {k: v if isinstance(v, int) else float(v) for k, v in last.items()  # counts stay integers
+                if isinstance(v, (int, float)) and not math.isnan(float(v))}

@@ -116,8 +116,9 @@ def test_stage_zero_comes_first_and_counts_in_the_steps(tmp_path):
     assert [stage_of(cfg, s) for s in range(5)] == [0, 0, 0, 2, 2]
     trainer = Trainer(cfg, tmp_path, progress=False)
     before = [p.detach().clone() for p in trainer.policy.stacking.parameters()]
-    trainer.run()
+    summary = trainer.run()
     assert trainer.step == cfg.total_steps == 5
+    assert summary["step"] == 5 and isinstance(summary["step"], int)  # counts stay integers in the summary
     assert any(not torch.equal(a, b) for a, b in zip(before, trainer.policy.stacking.parameters(), strict=True))
     rows = list(csv.DictReader((tmp_path / "train_log.csv").open()))
     assert [r["stage"] for r in rows] == ["0", "0", "0", "0", "2", "2"]  # row 0: the evaluation before training
