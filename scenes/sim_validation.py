@@ -22,7 +22,8 @@ def check_geometry(scene: Scene, source: str = "scene") -> None:
     if missing:
         first = next(k for k, o in enumerate(scene.objects) if o.category in missing)
         raise TampInputError(
-            f"{source}: categories {', '.join(repr(c) for c in missing)} have no simulator geometry "
+            f"{source}: {'category' if len(missing) == 1 else 'categories'} {', '.join(repr(c) for c in missing)} "
+            f"{'has' if len(missing) == 1 else 'have'} no simulator geometry "
             f"(first: objects[{first}] ({scene.objects[first].id})); the simulator builds only "
             f"{', '.join(sorted(CATALOGUE))}: use those for a sim-layout scene"
         )

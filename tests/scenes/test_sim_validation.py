@@ -18,6 +18,11 @@ def _spoon(doc):
     doc["support"] = [[0] * m for _ in range(m)]
 
 
+def _spoon_and_fork(doc):
+    _spoon(doc)
+    doc["objects"][1]["category"] = "fork"
+
+
 def _set(path, value):
     def change(doc):
         node = doc["layout"]
@@ -28,7 +33,8 @@ def _set(path, value):
 
 
 BAD_LAYOUTS = [
-    (_spoon, "categories 'spoon' have no simulator geometry (first: objects[0]"),
+    (_spoon, "category 'spoon' has no simulator geometry (first: objects[0]"),
+    (_spoon_and_fork, "categories 'fork', 'spoon' have no simulator geometry (first: objects[0]"),
     (_set(("table", "height"), float("nan")), "layout.table.height: expected a finite number, got nan"),
     (_set(("table", "height"), -0.7), "layout.table.height: must be > 0"),
     (_set(("table", "size"), [-2.0, 0.8]), "layout.table.size[0]: must be > 0"),
