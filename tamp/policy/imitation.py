@@ -14,6 +14,7 @@ bring the policies closer to the optimum, and the shipped checkpoints do not use
 from __future__ import annotations
 
 import sys
+from collections.abc import Iterator
 from dataclasses import dataclass
 
 import torch
@@ -75,13 +76,12 @@ def demonstrations(policy: GroupingPolicy, problems: list[GroupingProblem], widt
     ]
 
 
-def imitation_loss(policy: GroupingPolicy, demos: list[Demonstration], hint_rounds: int | None = None) -> torch.Tensor:
-    """Mean cross-entropy of the low level's masked logits with the demonstrated actions, per step
-    of the episodes (a forced step, with one allowed action, adds 0 and counts), teacher-forced:
-    the episode follows the demonstration, not the policy."""
+def _forced_steps(policy: GroupingPolicy, demos: list[Demonstration],
+                  hint_rounds: int | None) -> Iterator[tuple[StackingEnv, torch.Tensor, torch.Tensor, torch.Tensor]]:
+    """Replay ``demos`` together (one padded batch), teacher-forced: yield at every step the env
+    before it, the low level's masked logits, the demonstrated actions (0, a no-op, for finished
+    and padded scenes) and which scenes are still active."""
     cfg = policy.cfg
-    if cfg.close_action:
-        raise ValueError("demonstrations have no early close; imitate with close_action off")
     batch = make_batch([d.problem for d in demos], hint_rounds=_rounds(policy, hint_rounds))
     b, n = batch.valid.shape
     start = torch.zeros(b, n, dtype=torch.long)
@@ -92,15 +92,23 @@ def imitation_loss(policy: GroupingPolicy, demos: list[Demonstration], hint_roun
         teacher[i, : len(d.actions)] = torch.tensor(d.actions)
     env = StackingEnv(batch, start, semantic_rule=cfg.semantic_rule, layer_rule=cfg.layer_rule)
     cache = policy.stacking.encode(batch, start)
+    for t in range(steps):
+        yield env, policy.stacking.logits(cache, env), teacher[:, t], env.free.any(dim=1)
+        env.step(teacher[:, t])
+
+
+def imitation_loss(policy: GroupingPolicy, demos: list[Demonstration], hint_rounds: int | None = None) -> torch.Tensor:
+    """Mean cross-entropy of the low level's masked logits with the demonstrated actions, per step
+    of the episodes (a forced step, with one allowed action, adds 0 and counts), teacher-forced:
+    the episode follows the demonstration, not the policy."""
+    if policy.cfg.close_action:
+        raise ValueError("demonstrations have no early close; imitate with close_action off")
     total = torch.zeros(())
     counted = 0
-    for t in range(steps):
-        active = env.free.any(dim=1)  # finished and padded scenes take the no-op and do not count
-        logp = torch.log_softmax(policy.stacking.logits(cache, env), dim=-1)
-        chosen = logp.gather(1, teacher[:, t : t + 1]).squeeze(1)
-        total = total - torch.where(active, chosen, torch.zeros_like(chosen)).sum()
+    for _, logits, actions, active in _forced_steps(policy, demos, hint_rounds):
+        chosen = torch.log_softmax(logits, dim=-1).gather(1, actions[:, None]).squeeze(1)
+        total = total - torch.where(active, chosen, torch.zeros_like(chosen)).sum()  # finished scenes do not count
         counted += int(active.sum())
-        env.step(teacher[:, t])
     return total / max(counted, 1)
 
 
@@ -108,19 +116,14 @@ def agreement(policy: GroupingPolicy, demos: list[Demonstration],
               hint_rounds: int | None = None) -> dict[str, tuple[int, int]]:
     """How often the policy's greedy choice is the demonstrated one, teacher-forced, at the
     decisions with more than one allowed action: ``{"open": (agreed, decisions), "continue": ...}``
-    (opening a stack, and choosing what goes on the open one)."""
-    cfg = policy.cfg
+    (opening a stack, and choosing what goes on the open one). Each scene is replayed alone, so a
+    count does not depend on which scenes share its batch."""
     counts = {"open": [0, 0], "continue": [0, 0]}
     with torch.no_grad():
         for d in demos:
-            batch = make_batch([d.problem], hint_rounds=_rounds(policy, hint_rounds))
-            start = torch.tensor([d.start_layer], dtype=torch.long)
-            env = StackingEnv(batch, start, semantic_rule=cfg.semantic_rule, layer_rule=cfg.layer_rule)
-            cache = policy.stacking.encode(batch, start)
-            for a in d.actions:
+            for env, logits, actions, _ in _forced_steps(policy, [d], hint_rounds):
                 if int(env.action_mask[0].sum()) > 1:
                     c = counts["open" if bool(env.opening[0]) else "continue"]
-                    c[0] += int(policy.stacking.logits(cache, env)[0].argmax()) == a
+                    c[0] += int(logits[0].argmax()) == int(actions[0])
                     c[1] += 1
-                env.step(torch.tensor([a]))
     return {k: (v[0], v[1]) for k, v in counts.items()}
