@@ -36,8 +36,12 @@ def resting(v, w) -> bool:
 
 
 def asleep(client: int, body: int) -> bool:
-    """Whether Bullet has put ``body`` to sleep (it zeroes a sleeping body's velocity)."""
-    v, w = pb.getBaseVelocity(body, physicsClientId=client)
+    """Whether Bullet has put ``body`` to sleep."""
+    return _sleeping(*pb.getBaseVelocity(body, physicsClientId=client))
+
+
+def _sleeping(v, w) -> bool:
+    """Whether velocities read from Bullet are a sleeping body's (Bullet zeroes them exactly)."""
     return not (any(v) or any(w))
 
 
@@ -69,7 +73,7 @@ class RestingSleeper:
         held, c = set(world.held), world.client
         for oid, ob in world.objects.items():
             v, w = pb.getBaseVelocity(ob.body, physicsClientId=c)
-            if oid in held or not (any(v) or any(w)):  # held, or asleep already
+            if oid in held or _sleeping(v, w):  # held, or asleep already
                 self.looks.pop(oid, None)
                 continue
             if not resting(v, w) or pb.getContactPoints(world.robot.body, ob.body, physicsClientId=c):
