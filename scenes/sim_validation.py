@@ -3,8 +3,9 @@
 A ``tamp-scene/1`` file may use categories outside the catalogue when it brings its own support
 matrix; the symbolic commands accept it, but the simulator has geometry only for the catalogue's
 categories. :func:`validate_sim_scene` checks, in order: the layout block (finite values, positive
-sizes), that every category has simulator geometry, and that every object's footprint lies on the
-table and overlaps no other footprint (:mod:`scenes.footprints`, at the objects' yaws).
+sizes, every slot centre on the cabinet top), that every category has simulator geometry, and that
+every object's footprint lies on the table and overlaps no other footprint
+(:mod:`scenes.footprints`, at the objects' yaws).
 """
 
 from __future__ import annotations
@@ -52,9 +53,19 @@ def check_footprints(scene: Scene, table: Furniture, source: str = "scene") -> N
         done.append((k, shapes))
 
 
+def check_slots(layout: SimLayout, source: str = "scene") -> None:
+    """Every slot centre must lie on the cabinet top."""
+    cab = layout.cabinet
+    for oid, (x, y) in sorted(layout.slots.items()):
+        if not cab.contains(x, y):
+            raise TampInputError(f"{source}: layout.slots.{oid} = [{x}, {y}] is not on the cabinet top "
+                                 f"(centre {list(cab.center)}, size {list(cab.size)}); regenerate the layout")
+
+
 def validate_sim_scene(scene: Scene, source: str = "scene") -> SimLayout:
     """The parsed layout of a simulator scene that passes every check above (else TampInputError)."""
     layout = parse_sim_layout(scene.layout, scene.ids, source)
+    check_slots(layout, source)
     check_geometry(scene, source)
     check_footprints(scene, layout.table, source)
     return layout

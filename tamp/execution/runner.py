@@ -35,19 +35,14 @@ class RunOptions:
 
 def check_sim_scene(scene: Scene, source: str = "scene") -> None:
     """What a run needs of a scene before any planning (``tamp run``, ``tamp batch run``): a simulator
-    layout that passes scenes.sim_validation (fields, geometry, footprints, a slot per object) and
-    slot centres on the cabinet top. Raises TampInputError naming the field and the fix."""
+    layout that passes scenes.sim_validation (fields, slots, geometry, footprints). Raises
+    TampInputError naming the field and the fix."""
     from scenes.sim_validation import validate_sim_scene
 
     if not scene.layout or scene.layout.get("kind") != "sim":
         raise TampInputError(f"{source}: scene has no simulator layout; generate one with "
                              "`tamp scene generate ... --layout sim`")
-    layout = validate_sim_scene(scene, source)
-    cab = layout.cabinet
-    for oid, (x, y) in sorted(layout.slots.items()):
-        if not cab.contains(x, y):
-            raise TampInputError(f"{source}: layout.slots.{oid} = [{x}, {y}] is not on the cabinet top "
-                                 f"(centre {list(cab.center)}, size {list(cab.size)}); regenerate the layout")
+    validate_sim_scene(scene, source)
 
 
 def plan_scene(scene: Scene, method: str, seed: int):

@@ -23,6 +23,12 @@ def _spoon_and_fork(doc):
     doc["objects"][1]["category"] = "fork"
 
 
+def _slot_off_the_cabinet(doc):
+    cab = doc["layout"]["cabinet"]
+    first = doc["objects"][0]["id"]
+    doc["layout"]["slots"][first] = [cab["center"][0] + cab["size"][0], cab["center"][1]]
+
+
 def _set(path, value):
     def change(doc):
         node = doc["layout"]
@@ -43,6 +49,7 @@ BAD_LAYOUTS = [
     (_set(("table",), "wide"), "layout.table and layout.cabinet must be objects"),
     (_set(("robot_start",), [0.0, "x", 1.0]), "layout.robot_start[1]: expected a number"),
     (_set(("cabinet", "back_height"), -1), "layout.cabinet.back_height: must be >= 0"),
+    (_slot_off_the_cabinet, "is not on the cabinet top"),
 ]
 
 
@@ -60,7 +67,7 @@ def test_validate_and_view_refuse_what_the_simulator_cannot_build(tmp_path, cli,
     assert not png.exists()
 
 
-@pytest.mark.parametrize(("change", "needle"), BAD_LAYOUTS[:2])
+@pytest.mark.parametrize(("change", "needle"), [*BAD_LAYOUTS[:2], BAD_LAYOUTS[-1]])
 def test_run_refuses_them_as_bad_input_not_as_an_execution_failure(tmp_path, cli, change, needle):
     doc = _doc()
     change(doc)
