@@ -11,9 +11,9 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
-import pybullet as pb
 import pybullet_data
 
+from robots.bullet import pb
 from robots.config import DEFAULT_URDF_PATH, RobotConfig, load_robot_config
 from robots.kinematics import arm_base_transform, pose_to_matrix, tcp_jacobian, tcp_transform
 

@@ -16,8 +16,8 @@ from itertools import combinations
 from pathlib import Path
 
 import numpy as np
-import pybullet as pb
 
+from robots.bullet import pb
 from robots.config import DEFAULT_SELF_COLLISION_PATH
 from robots.model import MobilePanda
 from tamp.atomic_write import write_json_atomic

@@ -13,8 +13,8 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 
 import numpy as np
-import pybullet as pb
 
+from robots.bullet import pb
 from robots.kinematics import matrix_to_quat, pose_to_matrix, rot_z, transform
 from scenes.objects_geometry import BodySpec, body_spec
 

@@ -17,8 +17,8 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 import numpy as np
-import pybullet as pb
 
+from robots.bullet import pb
 from robots.config import RobotConfig
 from robots.kinematics import matrix_to_pose, pose_to_matrix, transform
 from robots.model import MobilePanda

@@ -14,8 +14,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
-import pybullet as pb
 
+from robots.bullet import pb
 from robots.kinematics import base_transform, matrix_to_pose, pose_to_matrix
 from scenes.world import World
 from scenes.world_sleep import REST_SPIN, resting

@@ -7,8 +7,8 @@ from pathlib import Path
 
 import imageio.v3 as iio
 import numpy as np
-import pybullet as pb
 
+from robots.bullet import pb
 from scenes.world import World
 from tamp.atomic_write import write_bytes_atomic
 

@@ -19,7 +19,8 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
-import pybullet as pb
+
+from robots.bullet import pb
 
 if TYPE_CHECKING:
     from scenes.world import World

@@ -9,8 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-import pybullet as pb
-
+from robots.bullet import pb
 from tamp.checks import finite_number
 from tamp.errors import TampInputError
 

@@ -52,8 +52,7 @@ def _carry_world(categories, friction: float, time_step: float | None = None, so
                  solver_residual: float | None = None):
     """A world with the stack held beside the hand in free floor space; returns (world, bottom, riders).
     ``time_step``, ``solver_iterations``, ``solver_residual``: the physics settings (default: the world's)."""
-    import pybullet as pb
-
+    from robots.bullet import pb
     from robots.ik import solve_ik
     from robots.kinematics import base_transform, rot_x, transform
     from scenes.layout_sim import scene_from_categories

@@ -51,7 +51,7 @@ def _view(args: argparse.Namespace) -> int:
             save_png(overview_image(world, width, height), args.png)
         print(f"wrote {args.png} ({width}x{height}, {scene.m} objects)")
         return 0
-    import pybullet as pb
+    from robots.bullet import pb
 
     validate_sim_scene(scene, args.scene)  # bad input before a window opens
     check_display("render headless instead: tamp view SCENE --png out.png")

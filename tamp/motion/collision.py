@@ -25,8 +25,8 @@ from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-import pybullet as pb
 
+from robots.bullet import pb
 from robots.kinematics import compose_poses, matrix_to_pose, pose_to_matrix
 
 BROADPHASE = "broadphase"

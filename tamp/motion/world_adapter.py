@@ -16,8 +16,7 @@ from __future__ import annotations
 from collections.abc import Iterable
 from dataclasses import dataclass
 
-import pybullet as pb
-
+from robots.bullet import pb
 from tamp.motion.collision import (
     BROADPHASE,
     PAIRWISE,
