@@ -42,6 +42,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_chain_fraction_argument(p, "the training and validation scenes' objects")
     p.add_argument("--eval-every", type=int_flag(1, MAX_STEPS), default=50)
     p.add_argument("--eval-scenes", type=int_flag(1, 100_000), default=24, help="per evaluation setting ('val' split)")
+    p.add_argument("--eval-settings", help="held-out evaluation settings, objects x maximum height, comma-separated "
+                   "(default 15x4,30x6,50x8; pick ones near --n-range / --h-range)")
     p.add_argument("--max-minutes", type=float_flag(0.0, 100_000.0), default=0.0, help="stop after this much training time (0: none)")
     p.add_argument("--seed", type=SEED, default=0)
     p.add_argument("--threads", type=int_flag(1, 1024), default=1)
@@ -76,12 +78,28 @@ def _pair(text: str, name: str) -> tuple[int, int]:
     return lo, hi
 
 
+def _settings(text: str) -> tuple[tuple[int, int], ...]:
+    """--eval-settings: ``NxH[,NxH...]`` with 1 <= H <= 8 and H <= N <= 10000 (the generator's own bounds)."""
+    out = []
+    for item in text.split(","):
+        try:
+            n, h = (int(v) for v in item.strip().lower().split("x"))
+        except ValueError:
+            raise TampInputError(f"--eval-settings {text!r}: expected settings like 15x4,30x6 "
+                                 "(objects x maximum height)") from None
+        if not 1 <= h <= 8 or not h <= n <= 10_000:
+            raise TampInputError(f"--eval-settings {item.strip()!r}: need 1 <= H <= 8 and H <= N <= 10000")
+        out.append((n, h))
+    return tuple(out)
+
+
 def _run(args: argparse.Namespace) -> int:
     from tamp.policy.checkpoint import save_policy
     from tamp.policy.training import TrainConfig, Trainer
 
     n_lo, n_hi = _pair(args.n_range, "--n-range")
     h_lo, h_hi = _pair(args.h_range, "--h-range")
+    eval_settings = _settings(args.eval_settings) if args.eval_settings else TrainConfig.eval_settings
     if h_hi > 8 or n_lo < h_lo:
         raise TampInputError("--h-range reaches at most 8 and --n-range must start at or above the smallest height")
     fraction = chain_fraction_of(args)
@@ -115,6 +133,7 @@ def _run(args: argparse.Namespace) -> int:
         h_max=h_hi,
         pool_size=args.pool_size,
         chain_fraction=fraction,
+        eval_settings=eval_settings,
         eval_scenes=args.eval_scenes,
         eval_every=args.eval_every,
         checkpoint_every=args.eval_every,

@@ -80,9 +80,11 @@ def test_bad_temperature_is_an_input_error(tmp_path, capsys):
 def test_train_paper_flag_writes_a_paper_faithful_config(tmp_path):
     out = tmp_path / "run"
     assert main(["train", "--kind", "capam", "--paper", "--out", str(out), "--stage2-steps", "1", "--batch-scenes", "2",
-                 "--samples", "2", "--pool-size", "4", "--eval-scenes", "1", "--n-range", "9,12", "--quiet"]) == 0
-    cfg = PolicyConfig.from_dict(json.loads((out / "train_config.json").read_text())["policy"])
-    assert cfg.paper_faithful
+                 "--samples", "2", "--pool-size", "4", "--eval-scenes", "1", "--n-range", "9,12", "--eval-settings", "10x4, 12X5",
+                 "--quiet"]) == 0
+    written = json.loads((out / "train_config.json").read_text())
+    assert PolicyConfig.from_dict(written["policy"]).paper_faithful
+    assert written["eval_settings"] == [[10, 4], [12, 5]]  # evaluated near the training sizes, as asked
 
 
 def test_relax_hrl_keeps_the_faster_of_relax_and_hrl_hint_with_relax_bound():
