@@ -27,6 +27,8 @@ from dataclasses import replace
 import numpy as np
 
 from robots.kinematics import yaw_of
+from scenes.footprints import turned_box_extent
+from scenes.layout_sim import GAP, footprint_box
 from tamp.catalogue import CATALOGUE
 from tamp.execution.checks import rest_record, rider_poses, stack_intact_records
 from tamp.execution.motion_steps import ExecutionError, StepRunner
@@ -37,7 +39,7 @@ from tamp.skills import Command, Infeasible, MotionPlanner, drive, pick, place
 from tamp.skills.candidates import aligned_yaws, base_candidates, shared_bases, side_of
 from tamp.skills.command import KINEMATIC, Motion
 from tamp.skills.pick import REACH, failed_a_look_ahead, lift_checker
-from tamp.skills.place import CARRY, HOME, NEIGHBOUR
+from tamp.skills.place import CARRY, HOME, NEIGHBOUR, NEIGHBOUR_CLEARANCE
 from tamp.task_plan import Action
 
 MAIN = "main"
@@ -48,6 +50,18 @@ ROUND = ("disc", "bowl", "pot", "cup", "lid")
 SLOT_SHIFTS = ((0.0, 0.0), *((s * d, 0.0) for d in (0.004, 0.008) for s in (1, -1)),
                *((0.0, s * d) for d in (0.004, 0.008) for s in (1, -1)))
 LOOK_AHEAD_BASES = 4  # standing poses a pick's look-ahead place tries (the place itself tries all)
+
+
+def stays_in_slot(category: str, yaw: float) -> bool:
+    """Whether a rectangle of ``category`` turned to ``yaw`` stays within its slot's share of the
+    cabinet top: its footprint at yaw 0 (as the slots are packed, scenes.layout_sim) grown on each
+    side by half the packing gap less half the place clearance. A towel put turned by 90 deg reached
+    the plate slot in front of it, and both plates then went to other slots and the pot after them
+    (generated n8 H3 seed 10853, 4 re-plans)."""
+    box = footprint_box(category)
+    x0, y0, x1, y1 = turned_box_extent(box, yaw)
+    spill = (GAP - NEIGHBOUR_CLEARANCE) / 2 + 1e-9
+    return x0 >= box[0] - spill and y0 >= box[1] - spill and x1 <= box[2] + spill and y1 <= box[3] + spill
 
 
 class SkillFailure(Exception):
@@ -94,12 +108,14 @@ class ActionExecutor:
         ``turn_riders``: tamp.skills.place.place's."""
         w = self.world
         yaws, free = self._yaws(bottom, 0.0)
+        late = () if free else tuple(y for y in yaws if not stays_in_slot(w.category(bottom), y))
         first = None
         for dx, dy in SLOT_SHIFTS:
             target = place_on_surface(float(xy[0]) + dx, float(xy[1]) + dy, w.layout.cabinet.height)
-            cmd = place(w, self.mp, target, "cabinet", "cabinet", open_width=self.open_width, yaws=yaws,
-                        free_yaw=free, max_bases=max_bases, expected_xy=(float(xy[0]), float(xy[1])),
-                        label="in its cabinet slot", join=join, turn_riders=turn_riders)
+            cmd = place(w, self.mp, target, "cabinet", "cabinet", open_width=self.open_width,
+                        yaws=[y for y in yaws if y not in late], free_yaw=free, max_bases=max_bases,
+                        expected_xy=(float(xy[0]), float(xy[1])), label="in its cabinet slot", join=join,
+                        turn_riders=turn_riders, late_yaws=late)
             first = cmd if first is None else first
             if cmd or not any(NEIGHBOUR in reason for reason, _ in cmd.counts):
                 return cmd if cmd else first

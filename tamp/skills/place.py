@@ -65,7 +65,8 @@ NEIGHBOUR = "a neighbour within"  # the reason a place candidate too close to an
 def place(world, mp: MotionPlanner, target: np.ndarray, support: str, surface: str, *, open_width: float,
           yaws: list[float], free_yaw: bool = False, max_bases: int | None = None,
           expected_xy: tuple[float, float] | None = None, label: str = "",
-          lead: tuple[Motion, IsValid] | None = None, join: bool = True, turn_riders: bool = True) -> Command | Infeasible:
+          lead: tuple[Motion, IsValid] | None = None, join: bool = True, turn_riders: bool = True,
+          late_yaws: tuple[float, ...] = ()) -> Command | Infeasible:
     """Put the held object with its frame at ``target``'s position (4x4; yaw from ``yaws``).
 
     ``support``: what it will rest on (an object id, 'table' or 'cabinet'); ``surface``: where to
@@ -79,7 +80,9 @@ def place(world, mp: MotionPlanner, target: np.ndarray, support: str, surface: s
     with it, joined with the transfer and the lowering where that is kept (MotionPlanner.joined);
     ``join`` off: no joined motions (a look-ahead that only asks whether a place is feasible). The
     lift runs first and on its own when the place drives first. ``turn_riders`` off: a round stack with
-    riders keeps its yaw only (a pick's first look-ahead: :func:`place_yaws`).
+    riders keeps its yaw only (a pick's first look-ahead: :func:`place_yaws`). ``late_yaws``: yaws
+    tried at every pose only after all of the others (a cabinet slot's turns that reach into the
+    neighbouring slots, tamp.execution.actions).
     """
     if world.grasp is None:
         raise RuntimeError("place(): nothing is held")
@@ -105,12 +108,14 @@ def place(world, mp: MotionPlanner, target: np.ndarray, support: str, surface: s
         others = others if max_bases is None else others[:max(0, max_bases - 1)]
         bases = unique([*stay, *_table_order(world, near_matched, others, base0, surface)])
         tcp_now = np.linalg.inv(_base_frame(base0)) @ world.robot.tcp_transform()
-        later = []
+        later, last = [], []
         for base in bases:
-            first, then = place_yaws(yaws, yaw_of(held) + base[2] - base0[2], free_yaw, bool(riders))
+            keep = yaw_of(held) + base[2] - base0[2]
+            first, then = place_yaws(yaws, keep, free_yaw, bool(riders))
             candidates += [(base, y) for y in first]
             later += [(base, y) for y in then] if turn_riders else []
-        candidates += later
+            last += [(base, y) for y in place_yaws(list(late_yaws), keep, False, bool(riders))[0]]
+        candidates += later + last
         base_ok = mp.checker("base", held_clearance=CARRY_CLEARANCE)  # the goal of the carrying drive
         above_gap = CARRY_CLEARANCE if surface == "cabinet" else NEIGHBOUR_CLEARANCE  # riders: see _plan
         carries: dict = {}  # standing pose -> its carry drive from here, for the other yaws placed from it

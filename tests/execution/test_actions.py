@@ -187,3 +187,41 @@ def test_a_round_stacks_pick_turns_its_place_only_where_no_grasp_keeps_the_yaw()
         cmd = ex._grasp_stack_pick(action, xy)
         assert cmd, cmd.message()
         assert False in asked and True in asked and asked.index(True) > asked.index(False)
+
+
+def test_a_rectangle_goes_into_its_slot_unturned_where_a_turn_would_reach_the_next_slot():
+    """A towel held turned: the place keeps it at 0 or 180 deg in the slot (the slots are packed
+    unturned), though a quarter turn is the nearest yaw for the wrist; a quarter turn stays last."""
+    import math
+
+    from tamp.execution.actions import stays_in_slot
+    from tamp.skills import place
+
+    assert [stays_in_slot("towel", math.radians(a)) for a in (0, 90, 180, -90)] == [True, False, True, False]
+    assert stays_in_slot("sponge", math.pi / 2)  # small enough to turn within its share of the gap
+    assert not stays_in_slot("sponge", math.pi / 4)
+    scene = scene_from_categories(["towel", "plate"], 0, "turned_towel")
+    quarter = []
+    for table_yaw in (0.0, math.pi / 2):
+        with World(scene) as w:
+            pose = w.object_pose("towel_0")
+            c, s = math.cos(table_yaw), math.sin(table_yaw)
+            pose[:3, :3] = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+            w.set_object_pose("towel_0", pose)
+            settle(w, 0.3)
+            mp = MotionPlanner(w)
+            ex = ActionExecutor(w, mp, StepRunner(w))
+            cmd = pick(w, mp, "towel_0")
+            assert cmd, cmd.message()
+            ex.steps.execute(cmd)
+            xy = w.layout.slots["towel_0"]
+            placed = ex.place_in_slot("towel_0", xy)
+            assert placed, placed.message()
+            yaw = math.atan2(placed.place_pose[1, 0], placed.place_pose[0, 0])
+            assert abs(math.sin(yaw)) < 1e-6  # 0 or 180 deg
+            target = place_on_surface(float(xy[0]), float(xy[1]), w.layout.cabinet.height)
+            nearest = place(w, mp, target, "cabinet", "cabinet", open_width=ex.open_width,
+                            yaws=[0.0, math.pi / 2, math.pi, -math.pi / 2])  # every yaw, nearest first
+            assert nearest
+            quarter.append(abs(math.cos(math.atan2(nearest.place_pose[1, 0], nearest.place_pose[0, 0]))) < 1e-6)
+    assert any(quarter)  # without the preference one of the two would have gone in turned
