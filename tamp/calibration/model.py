@@ -18,6 +18,7 @@ import numpy as np
 
 from tamp.atomic_write import write_json_atomic
 from tamp.calibration.features import RICH_TERMS, action_features, paper_features
+from tamp.checks import finite_number
 from tamp.errors import TampInputError
 from tamp.scene import Scene
 
@@ -98,14 +99,16 @@ class CalibratedModel:
         if d.get("format") != MODEL_FORMAT:
             raise ValueError(f"expected format {MODEL_FORMAT!r}, got {d.get('format')!r}")
         p = d["paper"]
-        rich = {k: tuple(float(c) for c in v["coef"]) for k, v in d["rich"].items()}
+        # the fit is non-negative least squares: a negative, NaN or infinite number was edited in
+        rich = {k: tuple(finite_number(c, f"rich.{k}.coef[{i}]", nonnegative=True) for i, c in enumerate(v["coef"]))
+                for k, v in d["rich"].items()}
         for k, terms in RICH_TERMS.items():
             if len(rich.get(k, ())) != len(terms):
                 raise ValueError(f"rich.{k}: expected {len(terms)} coefficients ({', '.join(terms)})")
-        if not float(p["drive_s"]) > 0:
-            raise ValueError("paper.drive_s must be > 0")
-        return CalibratedModel(PaperConstants(float(p["C1"]), float(p["inv_v1"]), float(p["drive_s"])), rich,
-                               dict(d.get("fit", {})))
+        paper = PaperConstants(finite_number(p["C1"], "paper.C1", nonnegative=True),
+                               finite_number(p["inv_v1"], "paper.inv_v1", nonnegative=True),
+                               finite_number(p["drive_s"], "paper.drive_s", positive=True))
+        return CalibratedModel(paper, rich, dict(d.get("fit", {})))
 
 
 def save_model(model: CalibratedModel, path: str | Path) -> Path:
@@ -119,5 +122,8 @@ def load_model(path: str | Path, option: str = "--time-model") -> CalibratedMode
         return CalibratedModel.from_dict(json.loads(Path(path).read_text()))
     except FileNotFoundError:
         raise TampInputError(f"{option} {path}: no such file; fit one with `tamp calibrate RESULTS -o {path}`") from None
+    except TampInputError as exc:
+        raise TampInputError(f"{option} {path}: {exc} (a fitted model's numbers are finite and >= 0; "
+                             "fit it again with `tamp calibrate`)") from None
     except (OSError, ValueError, KeyError, TypeError) as exc:
         raise TampInputError(f"{option} {path}: not a {MODEL_FORMAT} file ({exc}); fit one with `tamp calibrate`") from None

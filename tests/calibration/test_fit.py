@@ -88,6 +88,25 @@ def test_model_file_round_trips_and_replaces_scene_constants(tmp_path):
         load_model(tmp_path / "bad.json")
 
 
+@pytest.mark.parametrize("edit, needle", [
+    (lambda d: d["paper"].update(C1=float("nan")), "paper.C1: expected a finite number"),
+    (lambda d: d["paper"].update(drive_s=float("inf")), "paper.drive_s: expected a finite number"),
+    (lambda d: d["paper"].update(inv_v1=-0.5), "paper.inv_v1: must be >= 0"),
+    (lambda d: d["rich"]["stack"]["coef"].__setitem__(0, -1.0), "rich.stack.coef[0]: must be >= 0"),
+    (lambda d: d["rich"]["place"]["coef"].__setitem__(0, "1"), "rich.place.coef[0]: expected a number"),
+])
+def test_a_hand_edited_model_with_a_number_no_fit_gives_is_refused(tmp_path, edit, needle):
+    import json
+
+    d = CalibratedModel(TRUE_PAPER, {k: tuple(v) for k, v in TRUE_RICH.items()}).to_dict()
+    edit(d)
+    path = tmp_path / "edited.json"
+    path.write_text(json.dumps(d))  # NaN / Infinity as Python's json writes them (and reads them back)
+    with pytest.raises(TampInputError, match=needle.replace("[", r"\[").replace("]", r"\]")) as info:
+        load_model(path)
+    assert str(path) in str(info.value) and "tamp calibrate" in str(info.value)
+
+
 def test_task_plan_with_time_model_uses_the_rich_form():
     model = CalibratedModel(TRUE_PAPER, {k: tuple(v) for k, v in TRUE_RICH.items()})
     scene, plan, tp = next(_plans())
