@@ -73,6 +73,10 @@ def _shown(value) -> str:
     return "a fitted model" if isinstance(value, dict) else repr(value)
 
 
+def _now(saved, now) -> str:
+    return "another fitted model" if isinstance(saved, dict) and isinstance(now, dict) else _shown(now)
+
+
 def check_manifest(out_dir: str | Path, settings: RunSettings, resume: bool) -> None:
     """Refuse to mix experiments: a folder with results needs --resume and the same settings."""
     path = Path(out_dir) / "batch.json"
@@ -88,9 +92,20 @@ def check_manifest(out_dir: str | Path, settings: RunSettings, resume: bool) -> 
         saved, now = old.get("settings") or {}, settings.to_dict()
         if saved != now:
             differ = [k for k in now if saved.get(k) != now[k]] or sorted(set(saved) - set(now))
-            what = ", ".join(f"{SETTING_FLAGS.get(k, k)} {_shown(saved.get(k))} (now {_shown(now.get(k))})" for k in differ)
+            what = ", ".join(f"{SETTING_FLAGS.get(k, k)} {_shown(saved.get(k))} (now {_now(saved.get(k), now.get(k))})"
+                             for k in differ)
             raise TampInputError(f"--resume {out_dir}: the batch was started with {what}; "
                                  "use the same options or another --out")
+
+
+def check_same_scenes(tasks: Sequence[BatchTask], previous: Sequence[TaskResult], out_dir: str | Path) -> None:
+    """Refuse a resume whose scene file changed under a finished task's name (its record holds the scene it ran)."""
+    now = {t.id: t for t in tasks}
+    for r in previous:
+        task = now.get(r.id)
+        if task is not None and r.scene != task.scene:
+            raise TampInputError(f"--resume {out_dir}: {task.scene_path} is not the scene task {r.id} ran (the file "
+                                 "changed since); restore it, or use another --out for the new scenes")
 
 
 def run_batch(tasks: Sequence[BatchTask], out_dir: str | Path, *, backend: str = "local", workers: int | None = None,
@@ -102,9 +117,11 @@ def run_batch(tasks: Sequence[BatchTask], out_dir: str | Path, *, backend: str =
     check_backend(backend, address)
     settings = tasks[0].settings if tasks else RunSettings()
     check_manifest(out_dir, settings, resume)
+    previous = load_results(out_dir) if resume else []
+    check_same_scenes(tasks, previous, out_dir)
     write_json_atomic(Path(out_dir) / "batch.json", {"format": MANIFEST_FORMAT, "settings": settings.to_dict(),
                                                      "tasks": [t.id for t in tasks]})
-    done_ids = {r.id for r in load_results(out_dir) if not (retry_failed and r.status != "ok")} if resume else set()
+    done_ids = {r.id for r in previous if not (retry_failed and r.status != "ok")}
     todo = [t for t in tasks if t.id not in done_ids]
     n_workers = cap_workers(workers, len(todo))
     if backend == "ray":

@@ -83,6 +83,33 @@ def test_a_used_folder_needs_resume_and_the_same_settings(tmp_path):
     (tmp_path / "batch.json").write_text(json.dumps({"settings": RunSettings(timeout_s=300.0).to_dict()}))
     with pytest.raises(TampInputError, match=r"started with --timeout 300.0 \(now none\)"):
         check_manifest(tmp_path, RunSettings(), resume=True)
+    (tmp_path / "batch.json").write_text(json.dumps({"settings": RunSettings(time_model={"paper": 1}).to_dict()}))
+    with pytest.raises(TampInputError, match=r"--time-model a fitted model \(now another fitted model\)"):
+        check_manifest(tmp_path, RunSettings(time_model={"paper": 2}), resume=True)
+
+
+def test_a_resume_whose_scene_file_changed_under_a_finished_task_is_refused(one_worker, tmp_path):
+    import copy
+    import json
+    import shutil
+
+    from tamp.batch.tasks import MANIFEST_FORMAT, save_result
+
+    tasks, base, _ = one_worker
+    out = tmp_path / "b"
+    for r in base.values():  # the finished batch, copied
+        save_result(out, r)
+    (out / "batch.json").write_text(json.dumps({"format": MANIFEST_FORMAT, "settings": RunSettings().to_dict()}))
+    same = run_batch(tasks, out, workers=1, resume=True, progress=False)
+    assert same.ran == 0 and same.skipped == len(tasks)  # the same scene: nothing to redo
+    changed = copy.deepcopy(tasks[0].scene)
+    changed["objects"][0]["position"][0] += 0.01
+    moved = [BatchTask(t.key, t.scene_path, changed, t.method, t.seed, t.settings) for t in tasks]
+    manifest = (out / "batch.json").read_text()
+    with pytest.raises(TampInputError, match=r"is not the scene task .* ran \(the file changed since\)"):
+        run_batch(moved, out, workers=1, resume=True, progress=False)
+    assert (out / "batch.json").read_text() == manifest  # refused before anything was written
+    shutil.rmtree(out)
 
 
 def test_workers_are_capped_by_tasks_and_cores():
