@@ -3,14 +3,16 @@
 A ``tamp-scene/1`` file may use categories outside the catalogue when it brings its own support
 matrix; the symbolic commands accept it, but the simulator has geometry only for the catalogue's
 categories. :func:`validate_sim_scene` checks, in order: the layout block (finite values, positive
-sizes, every slot centre on the cabinet top), that every category has simulator geometry, and that
+sizes, every slot centre on the cabinet top, the robot's start clear of the furniture), that every
+category has simulator geometry, and that
 every object's footprint lies on the table and overlaps no other footprint
 (:mod:`scenes.footprints`, at the objects' yaws).
 """
 
 from __future__ import annotations
 
-from scenes.footprints import extent, footprint_parts, footprints_overlap, placed
+from robots.kinematics import DECK_SIZE
+from scenes.footprints import Rect, boxes_clear, extent, footprint_parts, footprints_overlap, placed
 from scenes.world_static import Furniture, SimLayout, parse_sim_layout
 from tamp.catalogue import CATALOGUE
 from tamp.errors import TampInputError
@@ -62,10 +64,23 @@ def check_slots(layout: SimLayout, source: str = "scene") -> None:
                                  f"(centre {list(cab.center)}, size {list(cab.size)}); regenerate the layout")
 
 
+def check_robot_start(layout: SimLayout, source: str = "scene") -> None:
+    """The robot's deck at ``robot_start`` must stand clear of the table and the cabinet (a start
+    inside the table left every plan to fight its way out: a 6 s run ground on for minutes)."""
+    x, y, yaw = layout.robot_start
+    deck = Rect(x, y, DECK_SIZE[0] / 2, DECK_SIZE[1] / 2, yaw)
+    for name, top in (("table", layout.table), ("cabinet", layout.cabinet)):
+        if not boxes_clear(deck, Rect(top.center[0], top.center[1], top.size[0] / 2, top.size[1] / 2)):
+            raise TampInputError(f"{source}: layout.robot_start {[x, y, yaw]} puts the robot's deck "
+                                 f"({DECK_SIZE[0]:.2f} x {DECK_SIZE[1]:.2f} m) into the {name}; move it clear "
+                                 "(a generated start stands 5 cm in front of the table)")
+
+
 def validate_sim_scene(scene: Scene, source: str = "scene") -> SimLayout:
     """The parsed layout of a simulator scene that passes every check above (else TampInputError)."""
     layout = parse_sim_layout(scene.layout, scene.ids, source)
     check_slots(layout, source)
+    check_robot_start(layout, source)
     check_geometry(scene, source)
     check_footprints(scene, layout.table, source)
     return layout

@@ -29,6 +29,18 @@ def _slot_off_the_cabinet(doc):
     doc["layout"]["slots"][first] = [cab["center"][0] + cab["size"][0], cab["center"][1]]
 
 
+def _start_in(furniture):
+    def change(doc):
+        x, y = doc["layout"][furniture]["center"]
+        doc["layout"]["robot_start"] = [x + 0.1, y, 0.0]
+    return change
+
+
+def _start_touching_the_table(doc):
+    t = doc["layout"]["table"]
+    doc["layout"]["robot_start"] = [t["center"][0], t["center"][1] - t["size"][1] / 2 - 0.30 + 0.01, 1.5708]
+
+
 def _set(path, value):
     def change(doc):
         node = doc["layout"]
@@ -49,6 +61,9 @@ BAD_LAYOUTS = [
     (_set(("table",), "wide"), "layout.table and layout.cabinet must be objects"),
     (_set(("robot_start",), [0.0, "x", 1.0]), "layout.robot_start[1]: expected a number"),
     (_set(("cabinet", "back_height"), -1), "layout.cabinet.back_height: must be >= 0"),
+    (_start_in("table"), "puts the robot's deck (0.60 x 0.50 m) into the table"),
+    (_start_in("cabinet"), "into the cabinet"),
+    (_start_touching_the_table, "into the table"),  # 1 cm into it, turned to face it
     (_slot_off_the_cabinet, "is not on the cabinet top"),
 ]
 
@@ -67,7 +82,7 @@ def test_validate_and_view_refuse_what_the_simulator_cannot_build(tmp_path, cli,
     assert not png.exists()
 
 
-@pytest.mark.parametrize(("change", "needle"), [*BAD_LAYOUTS[:2], BAD_LAYOUTS[-1]])
+@pytest.mark.parametrize(("change", "needle"), [*BAD_LAYOUTS[:2], BAD_LAYOUTS[-4], BAD_LAYOUTS[-1]])
 def test_run_refuses_them_as_bad_input_not_as_an_execution_failure(tmp_path, cli, change, needle):
     doc = _doc()
     change(doc)
