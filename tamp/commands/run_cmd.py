@@ -34,7 +34,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="planning budget per attempt in seconds, counted as 10,000 validity checks per second so results do not depend on the load (0 < t <= 600)")
     p.add_argument("--report", type=output_file, help="write the ExecutionReport JSON here (atomically)")
     p.add_argument("--export", type=output_dir, metavar="DIR",
-                   help="write every trajectory (JSON + 1 kHz CSV) and the event list here")
+                   help="write every trajectory (JSON + 1 kHz CSV) and the event list here (a new or empty "
+                   "folder, or an earlier export, which is replaced whole)")
     p.add_argument("--gif", type=output_file, help="write a low-frame-rate headless rendering of the run here")
     p.add_argument("--gantt", type=output_file, metavar="PNG",
                    help="write a Gantt chart of the executed steps (base / arm / gripper / settle lanes) "

@@ -45,6 +45,15 @@ def check_sim_scene(scene: Scene, source: str = "scene") -> None:
     validate_sim_scene(scene, source)
 
 
+def check_export_dir(out_dir: str) -> None:
+    """``--export DIR`` must be new, empty or an earlier export (it is then replaced whole: files of
+    the old run's motions would lie beside the new manifest); anything else is refused before the run."""
+    root = Path(out_dir)
+    if root.is_dir() and any(root.iterdir()) and not (root / "manifest.json").is_file():
+        raise TampInputError(f"--export {out_dir}: exists and is not an export folder (no manifest.json); "
+                             "choose a new or empty folder")
+
+
 def plan_scene(scene: Scene, method: str, seed: int):
     """Relations (restricted to what the hand can build), GroupPlan and TaskPlan: the symbolic half of a run."""
     plan, tp, _ = _plan_with_relations(scene, method, seed)
@@ -91,6 +100,8 @@ def execute_scene(scene: Scene, options: RunOptions, source: str = "scene", rela
     from tamp.skills import MotionPlanner
 
     check_sim_scene(scene, source)
+    if options.export_dir:
+        check_export_dir(options.export_dir)
     t0 = time.perf_counter()
     if relations is None:
         plan, tp, rel = _plan_with_relations(scene, options.method, options.seed)
@@ -137,8 +148,24 @@ def execute_scene(scene: Scene, options: RunOptions, source: str = "scene", rela
 
 
 def _export(events, out_dir: str, scene: Scene, options: RunOptions) -> Path:
-    """Every executed arm and base trajectory plus the gripper events, in order (tamp.motion.export)."""
+    """Every executed arm and base trajectory plus the gripper events, in order (tamp.motion.export),
+    written beside ``out_dir`` and then put in its place: an earlier export there is replaced whole."""
+    import os
+    import shutil
+    import tempfile
+
     from tamp.motion.export import export_motion
 
-    return export_motion(events, out_dir, metadata={"scene": scene.name, "method": options.method,
-                                                     "seed": options.seed})
+    target = Path(out_dir)
+    check_export_dir(out_dir)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.partial-", dir=target.parent))
+    try:
+        export_motion(events, tmp / "new", metadata={"scene": scene.name, "method": options.method,
+                                                    "seed": options.seed})
+        if target.exists():
+            os.replace(target, tmp / "old")
+        os.replace(tmp / "new", target)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return target / "manifest.json"

@@ -176,3 +176,28 @@ def test_the_drive_back_starts_the_next_pick(run):
         assert "base" in kinds and len(transit) == 1 and transit[0].offset_s is not None, [s.label for s in ret.steps]
         first = next(s for s in nxt.steps if s.export_index is not None)
         assert (first.kind, first.label) == ("approach", f"approach {oid}")
+
+
+def test_an_export_into_an_earlier_export_replaces_it_whole_and_other_folders_are_refused(run, tmp_path, cli):
+    import shutil
+
+    from scenes.layout_sim import scene_from_categories
+    from tamp.motion.run_check import check_run
+    from tamp.scene import save_scene
+
+    _, _, export = run
+    out = tmp_path / "export"
+    shutil.copytree(export, out)  # the 4-object run's export, then a 1-object run into the same folder
+    (out / "notes.txt").write_text("left by hand")
+    scene = save_scene(scene_from_categories(["towel"], 0, "one_towel"), tmp_path / "one.json")
+    assert cli(["run", str(scene), "--export", str(out), "--quiet"])[0] == 0
+    listed = {e.get("csv") for e in json.loads((out / "manifest.json").read_text())["events"]} - {None}
+    assert {p.name for p in out.glob("*.csv")} == listed  # no file of the earlier run is left
+    assert not (out / "notes.txt").exists() and check_run(out).problem is None
+    assert not list(tmp_path.glob(".export.partial-*"))
+    other = tmp_path / "mine"
+    other.mkdir()
+    (other / "keep.txt").write_text("mine")
+    code, _, err = cli(["run", str(scene), "--export", str(other), "--quiet"])
+    assert code == 2 and "is not an export folder" in err and err.count("\n") == 1
+    assert [p.name for p in other.iterdir()] == ["keep.txt"]
