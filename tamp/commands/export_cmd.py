@@ -25,16 +25,21 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="velocity limits x S, in (0, 1] (MoveIt's max_velocity_scaling_factor)")
     p.add_argument("--accel-scale", type=SCALE, default=None, metavar="A",
                    help="acceleration limits x A and jerk x A^1.5, in (0, 1]; default S^2 (the same motion, 1/S slower)")
-    p.add_argument("--bag-storage", default="sqlite3", choices=("sqlite3", "mcap"),
-                   help="rosbag2 storage plugin for --format ros2-bag")
+    p.add_argument("--bag-storage", default=None, choices=("sqlite3", "mcap"),
+                   help="rosbag2 storage plugin for --format ros2-bag (default sqlite3)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=_export)
 
 
 def _export(args: argparse.Namespace) -> int:
+    from tamp.errors import TampInputError
     from tamp.motion.handoff import export_run
 
-    result = export_run(args.run, args.output, args.format, args.speed_scale, args.accel_scale, args.bag_storage)
+    if args.bag_storage is not None and args.format != "ros2-bag":
+        raise TampInputError(f"--bag-storage {args.bag_storage}: only with --format ros2-bag (this export is "
+                             f"{args.format}); add --format ros2-bag or drop --bag-storage")
+    result = export_run(args.run, args.output, args.format, args.speed_scale, args.accel_scale,
+                        args.bag_storage or "sqlite3")
     if args.json:
         print(json.dumps(result.to_dict()))
         return 0

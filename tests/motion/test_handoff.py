@@ -111,6 +111,13 @@ def test_bad_flags_are_one_error_line(exported_run, tmp_path, capsys, flags, mes
     assert not (tmp_path / "o").exists()
 
 
+def test_a_bag_storage_without_a_bag_is_refused(exported_run, tmp_path, capsys):
+    code = tamp.cli.main(["export", str(exported_run), "-o", str(tmp_path / "o"), "--bag-storage", "mcap"])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and "--bag-storage mcap: only with --format ros2-bag" in err
+    assert not (tmp_path / "o").exists()
+
+
 def test_the_library_checks_its_scales_too():
     from tamp.errors import TampInputError
     from tamp.motion.handoff import check_scales
