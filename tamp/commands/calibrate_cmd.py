@@ -64,6 +64,10 @@ def _run(args: argparse.Namespace) -> int:
     tests = load_runs(args.test) if args.test else []
     if args.test and not any(r.scorable for r in tests):
         raise TampInputError(f"--test {' '.join(args.test)}: no complete run without a re-plan to score")
+    shared = sorted({r.scene.name for r in tests} & {r.scene.name for r in runs})
+    if shared:
+        raise TampInputError(f"--test {' '.join(args.test)}: {len(shared)} scene(s) the fit sees too (first: "
+                             f"{shared[0]}); held-out results must be of other scenes")
     complete = sum(r.complete for r in runs)
     if complete < 2:
         raise TampInputError(f"{' '.join(args.results)}: {complete} successful run(s); calibration needs at least 2")

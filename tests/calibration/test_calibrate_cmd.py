@@ -74,8 +74,9 @@ def test_calibrate_scores_runs_held_out_by_seed(tmp_path, capsys):
     tasks = sorted((tmp_path / "b" / "tasks").glob("*.json"))
     (tmp_path / "fit" / "tasks").mkdir(parents=True)
     (tmp_path / "test" / "tasks").mkdir(parents=True)
-    for k, f in enumerate(tasks):
-        shutil.copy(f, tmp_path / ("test" if k % 5 == 0 else "fit") / "tasks" / f.name)
+    held_out = tasks[0].name.split("__")[0]  # one scene, both its methods
+    for f in tasks:
+        shutil.copy(f, tmp_path / ("test" if f.name.startswith(held_out + "__") else "fit") / "tasks" / f.name)
     model = tmp_path / "m.json"
     assert main(["calibrate", str(tmp_path / "fit"), "-o", str(model), "--test", str(tmp_path / "test")]) == 0
     out = capsys.readouterr().out
@@ -91,3 +92,6 @@ def test_calibrate_scores_runs_held_out_by_seed(tmp_path, capsys):
     assert "(  9.1)" in capsys.readouterr().out.split("held out by seed")[1].split("all")[1]
     assert main(["calibrate", str(tmp_path / "fit"), "-o", str(model), "--test", str(tmp_path / "none")]) == 2
     assert "no such batch folder" in capsys.readouterr().err
+    assert main(["calibrate", str(tmp_path / "fit"), "-o", str(model), "--test", str(tmp_path / "fit")]) == 2
+    err = capsys.readouterr().err  # the fitted runs themselves are no held-out test
+    assert "scene(s) the fit sees too" in err and err.count("\n") == 1
