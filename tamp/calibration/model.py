@@ -79,7 +79,8 @@ class CalibratedModel:
     def replan_report(self, scene: Scene, report):
         """The ExecutionReport with every action's planned time from the richer form."""
         planned = self.predict_actions(scene, report.groups, report.actions)
-        return replace(report, actions=tuple(replace(a, planned_s=p) for a, p in zip(report.actions, planned, strict=True)))
+        return replace(report, time_model="calibrated",
+                       actions=tuple(replace(a, planned_s=p) for a, p in zip(report.actions, planned, strict=True)))
 
     def replan_task(self, scene: Scene, plan, groups: Sequence[Sequence[str]]):
         """The TaskPlan with every action's planned time from the richer form (time_form "calibrated")."""

@@ -195,6 +195,7 @@ class ExecutionReport:
     wall: dict[str, float] = field(default_factory=dict)  # wall-clock seconds: not deterministic
     replans: tuple[Replan, ...] = ()
     given_up: tuple[str, ...] = ()  # objects no skill could pick (named in failures too)
+    time_model: str = "paper"  # what priced planned_s: the scene's paper constants, or "calibrated" (--time-model)
 
     @property
     def success(self) -> bool:
@@ -234,7 +235,7 @@ class ExecutionReport:
         return {
             "format": REPORT_FORMAT,
             "scene": self.scene, "method": self.method, "seed": self.seed, "success": self.success,
-            "groups": [list(g) for g in self.groups],
+            "time_model": self.time_model, "groups": [list(g) for g in self.groups],
             "totals": {
                 "planned_s": self.planned_total_s, "executed_s": self.executed_total_s,
                 "planned_executed_s": self.planned_executed_s, "ratio": self.ratio,
@@ -271,6 +272,7 @@ class ExecutionReport:
             {k: float(v) for k, v in d.get("wall", {}).items()},
             tuple(Replan.from_dict(r) for r in d.get("replans", ())),
             tuple(d.get("given_up", ())),
+            str(d.get("time_model", "paper")),
         )
 
 

@@ -144,3 +144,4 @@ def test_a_time_model_prices_the_report_and_leaves_an_unchanged_plan_executing_t
     assert [a.planned_s for a in got.actions] == pytest.approx(model.predict_actions(scene, got.groups, got.actions))
     assert got.groups == ref.groups  # standard does not optimise the time model
     assert [a.executed_s for a in got.actions] == [a.executed_s for a in ref.actions]
+    assert got.time_model == "calibrated" and ref.time_model == "paper"  # the report says what priced planned_s
