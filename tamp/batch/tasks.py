@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 from tamp.atomic_write import write_json_atomic
+from tamp.errors import TampInputError
 
 RESULT_FORMAT = "tamp-batch-result/1"
 MANIFEST_FORMAT = "tamp-batch/1"
@@ -152,12 +153,21 @@ def load_results(out_dir: str | Path) -> list[TaskResult]:
     folder = Path(out_dir) / "tasks"
     if not folder.is_dir():
         return []
-    return [TaskResult.from_dict(json.loads(p.read_text())) for p in sorted(folder.glob("*.json"))]
+    return [read_result(p) for p in sorted(folder.glob("*.json"))]
+
+
+def read_result(path: Path) -> TaskResult:
+    """One record file; an unreadable one is a TampInputError naming the file."""
+    try:
+        return TaskResult.from_dict(json.loads(path.read_text()))
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise TampInputError(f"{path}: unreadable batch result ({exc}); delete it (a batch --resume then runs "
+                             "that task again)") from None
 
 
 def collect_results(paths: Iterable[str | Path]) -> list[TaskResult]:
     """Records from batch folders (``DIR/tasks/*.json``) and single result files, in the given order."""
     out: list[TaskResult] = []
     for p in map(Path, paths):
-        out.extend(load_results(p) if p.is_dir() else [TaskResult.from_dict(json.loads(p.read_text()))])
+        out.extend(load_results(p) if p.is_dir() else [read_result(p)])
     return out

@@ -155,10 +155,7 @@ def _summary(args: argparse.Namespace) -> int:
         from tamp.calibration.model import load_model
 
         model = load_model(args.time_model)
-    try:
-        results = collect_results(args.results)
-    except (OSError, ValueError, KeyError) as exc:
-        raise TampInputError(f"{' '.join(args.results)}: unreadable batch result ({exc})") from None
+    results = collect_results(args.results)
     if not results:
         raise TampInputError(f"{' '.join(args.results)}: no finished tasks; run `tamp batch run ... --out DIR` first")
     rows = summarise(results, model)

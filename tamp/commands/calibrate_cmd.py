@@ -39,10 +39,7 @@ def load_runs(paths: list[str]):
     for item in paths:
         if not Path(item).exists():
             raise TampInputError(f"{item}: no such batch folder or result file; run `tamp batch run ... --out DIR`")
-    try:
-        results = collect_results(paths)
-    except (OSError, ValueError, KeyError) as exc:
-        raise TampInputError(f"{' '.join(paths)}: unreadable batch result ({exc})") from None
+    results = collect_results(paths)
     return [Run(scene_from_dict(r.scene, source=r.scene_path), ExecutionReport.from_dict(r.report))
             for r in results if r.report is not None]
 

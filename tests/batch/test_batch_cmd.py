@@ -64,7 +64,11 @@ def test_bad_input_is_one_error_line_before_any_work(tmp_path, cli):
         (["batch", "run", str(scene), "--methods", "standard", "--out", str(tmp_path / "o"), "--time-model",
           str(tmp_path / "none.json")], "no such file"),
         (["batch", "summary", str(tmp_path / "nothing")], "no such batch folder"),
+        (["batch", "summary", str(tmp_path / "torn")], f"{tmp_path / 'torn' / 'tasks' / 'a__standard.json'}: unreadable"),
+        (["calibrate", str(tmp_path / "torn"), "-o", str(tmp_path / "m.json")], "a__standard.json: unreadable"),
     ]
+    (tmp_path / "torn" / "tasks").mkdir(parents=True)
+    (tmp_path / "torn" / "tasks" / "a__standard.json").write_text('{"id": "a__standard", "status": "ok", "rep')
     for argv, text in cases:
         code, _, err = cli(argv)
         assert code == 2 and err.startswith("error:") and text in err and len(err.strip().splitlines()) == 1, (argv, err)
