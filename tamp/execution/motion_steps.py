@@ -75,7 +75,7 @@ class StepRunner:
             elif isinstance(step, Together):
                 self.play_together(step)
             elif isinstance(step, Open):
-                self.open_to(step.width, step.label) if step.timed else self._open_now(step.width)
+                self.open_to(step.width, step.label)
             elif isinstance(step, Close):
                 self.close_on(step.object_id, step.label)
             elif isinstance(step, Attach):
@@ -185,11 +185,6 @@ class StepRunner:
         self.clock += steps * self.world.time_step
 
     # --- gripper and settling (physics) -----------------------------------------------------
-    def _open_now(self, width: float) -> None:
-        """Open the fingers before a grasp (while the arm moves there: no time of its own)."""
-        self.world.set_robot(gripper=width)
-        self.world.command(gripper=width)
-
     def close_on(self, object_id: str, label: str, max_seconds: float = 1.5) -> float:
         """Close the fingers in physics until both touch ``object_id``; returns the contact width."""
         from scenes.world_physics import close_gripper
@@ -205,7 +200,7 @@ class StepRunner:
         if self.gif is not None:
             self.gif.maybe(w, self.clock)
         self._gripper_event("grasp", width, label, force=w.config.gripper.grasp_force)
-        self.steps.append(StepRecord("gripper", label, took, mode=PHYSICS))
+        self.steps.append(StepRecord("gripper", label, took, mode=PHYSICS, export_index=len(self.exports) - 1))
         return width
 
     def open_to(self, width: float, label: str) -> None:
@@ -215,7 +210,8 @@ class StepRunner:
         w.command(gripper=width)
         self._advance(seconds)
         self._gripper_event("move", width, label)
-        self.steps.append(StepRecord("gripper", label, float(round(seconds / w.time_step) * w.time_step), mode=PHYSICS))
+        self.steps.append(StepRecord("gripper", label, float(round(seconds / w.time_step) * w.time_step), mode=PHYSICS,
+                                     export_index=len(self.exports) - 1))
 
     def settle(self, seconds: float, label: str) -> None:
         self._advance(seconds)

@@ -95,9 +95,12 @@ def _base_message(types, seg: MotionSegment):
 def _event_record(index: int, ev: Event) -> dict[str, Any]:
     if isinstance(ev, GripperEvent):
         return {"index": index, **ev.to_dict()}
-    return {"index": index, "type": "base_trajectory" if ev.kind == "base" else "arm_trajectory",
-            "kind": ev.kind, "label": ev.label, "duration": ev.trajectory.duration,
-            "samples": ev.trajectory.samples, "topic": BASE_TOPIC if ev.kind == "base" else ARM_TOPIC}
+    out = {"index": index, "type": "base_trajectory" if ev.kind == "base" else "arm_trajectory",
+           "kind": ev.kind, "label": ev.label, "duration": ev.trajectory.duration,
+           "samples": ev.trajectory.samples, "topic": BASE_TOPIC if ev.kind == "base" else ARM_TOPIC}
+    if ev.concurrent_with is not None:  # as in the manifest: a sequencer reading this topic runs it alongside
+        out.update(concurrent_with=ev.concurrent_with, offset_s=ev.offset_s)
+    return out
 
 
 def write_bag(

@@ -14,7 +14,10 @@ What "continuous program" means here, checked in event order and stopping at the
   ``"concurrent_with": j`` (the last motion of the other group before it, with no gripper event
   between): it then starts ``"offset_s"`` (default 0) after event j starts, and not before the
   previous motion of its own group has ended; every other event starts when all before it ended;
-- gripper events sit between motions, within the Franka Hand's width and speed; the gripper
+- gripper events sit between motions, within the Franka Hand's width and speed; a grasp closes
+  from an opening at least as wide as its width (the program starts with the hand open, as the
+  simulated robot does; every move sets the opening, so a grasp after a narrow release needs a
+  move that opens the hand first); the gripper
   holds an object from a grasp to the next release; a transfer moves only while holding, a
   transit only while not, and a retreat right after an approach needs a gripper event between
   them (a missing grasp or release).
@@ -145,6 +148,7 @@ def check_manifest(manifest: RunManifest) -> RunSummary:
     counts = {"arm": 0, "base": 0, "gripper": 0}
     seconds = 0.0
     holding: int | None = None  # event index of the grasp that holds an object
+    opening, opened_at = cfg.gripper.max_width, None  # the hand's width and the event that set it
     open_approach: MotionEntry | None = None  # an approach with no gripper event after it yet
     last_gripper = -1
     last_motion: dict[str, MotionEntry] = {}
@@ -165,9 +169,14 @@ def check_manifest(manifest: RunManifest) -> RunSummary:
                 if holding is not None:
                     return result(Problem(e.index, f"{_describe(e)}: the gripper still holds the object grasped "
                                                    f"at event {holding}: a release is missing"))
+                if e.event.width > opening + e.event.epsilon_outer:
+                    since = "at the start" if opened_at is None else f"since event {opened_at}"
+                    return result(Problem(e.index, f"{_describe(e)}: width {e.event.width:g} m, but the hand is "
+                                                   f"open {opening:g} m {since}: a move that opens it is missing"))
                 holding = e.index
             else:
                 holding = None
+            opening, opened_at = e.event.width, e.index
             open_approach, last_gripper = None, e.index
             counts["gripper"] += 1
             continue

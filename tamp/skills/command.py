@@ -7,7 +7,7 @@ the contact events in physics. Steps:
 - :class:`Motion`: a timed arm or base trajectory (``group`` arm / base) with its kind (transit,
   transfer, approach, place, retreat, base), a label, and the replay mode (kinematic, or physics
   when friction-held riders are on board);
-- :class:`Open`: open the fingers to a width (instant before a grasp, timed in physics at release);
+- :class:`Open`: move the fingers to a width, timed in physics (before a grasp, and at a release);
 - :class:`Close`: close the fingers on an object in physics until both touch it;
 - :class:`Attach` / :class:`Detach`: the fixed grasp constraint (riders stay friction-held);
 - :class:`Settle`: physics with the robot holding still;
@@ -46,11 +46,10 @@ class Motion:
 
 @dataclass(frozen=True)
 class Open:
-    """Open the fingers to ``width`` (m); ``timed``: in physics at the hand's speed (a release)."""
+    """Move the fingers to ``width`` (m) in physics at the hand's speed (before a grasp, at a release)."""
 
     width: float
     label: str
-    timed: bool = False
     phase: str = "main"
 
 

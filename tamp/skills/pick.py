@@ -34,6 +34,7 @@ REACH = "reach"  # the phase up to the pre-grasp (open, drive, transit: a transi
 # the main phase's): a drive back to the table may run it
 THEN_TRIES = 2  # grasps per family whose follow-on command is searched before the family is dropped
 THEN = "then: "  # the prefix of the rejections a pick counts once a look-ahead (``then``) was infeasible
+GRIPPER_TOL = 1e-4  # m: the fingers this close to a grasp's width need no move (the finger joints settle to ~1e-6)
 
 
 def failed_a_look_ahead(out: Infeasible) -> bool:
@@ -170,8 +171,11 @@ def _plan(world, mp: MotionPlanner, oid: str, riders, support: str, base, g, q_p
     stage = "drive"
     stays = same_base(base, world.robot.base_pose())
     try:  # the arm stays out (where the last place left it) when the base need not move
-        world.set_robot(gripper=g.width)  # the fingers open first, so the arm can set off during the drive
-        steps = [Open(g.width, f"open for {g.name}")]
+        # the fingers open to the grasp's width first, in the time the hand takes (a real Franka Hand
+        # must be commanded there too: the approach was checked with the fingers that wide)
+        width = world.robot.gripper_width()
+        world.set_robot(gripper=g.width)
+        steps = [Open(g.width, f"open for {g.name}")] if abs(width - g.width) > GRIPPER_TOL else []
         steps += [] if stays else _drive_to(world, mp, base, oid)
         stage = "transit"
         free = mp.checker()

@@ -197,7 +197,7 @@ def _plan(world, mp: MotionPlanner, oid: str, support: str, base, q_pre, tcp, op
         steps.append(Detach(oid))
         width = release_width(world, oid, open_width)
         world.set_robot(gripper=width)
-        steps.append(Open(width, f"release {oid}", timed=True))
+        steps.append(Open(width, f"release {oid}"))
         stage = "retreat"
         back = world.robot.tcp_transform() @ transform(None, (0.0, 0.0, -APPROACH_DISTANCE))
         retreat = mp.arm_line(back, mp.checker(allowed=[("robot", oid)]), "retreat", f"retreat from {oid}", PHYSICS)

@@ -59,7 +59,7 @@ def test_no_arm_motion_goes_home_and_straight_back_out(run):
     stacks = [a for a in report.actions if a.kind == "stack"]
     assert not any(s.label.startswith("home after") for a in stacks for s in a.steps)
     for a in stacks:  # each stack is built from one standing pose: no drive between grasp and place
-        grasp = next(k for k, s in enumerate(a.steps) if s.kind == "gripper")
+        grasp = next(k for k, s in enumerate(a.steps) if s.kind == "gripper" and s.label.startswith("grasp "))
         assert not any(s.kind == "base" for s in a.steps[grasp:]), [s.label for s in a.steps]
 
 
@@ -80,9 +80,12 @@ def test_executed_durations_are_positive_and_match_the_exports(run):
         assert a.executed_s == pytest.approx(step_starts(a.steps)[1], abs=1e-9)  # overlaps counted once
         for s in a.steps:
             if s.export_index is None:
-                assert s.kind in ("gripper", "settle")
+                assert s.kind == "settle"
                 continue
             ev = events[s.export_index]
+            if s.kind == "gripper":  # a grasp, a release or the opening before a grasp: its manifest entry
+                assert ev["type"] == "gripper" and ev["label"] == s.label
+                continue
             assert ev["duration"] == pytest.approx(s.duration_s, abs=1e-12)
             assert ev["timing"] == s.timing
             assert ev.get("offset_s") == s.offset_s  # an arm motion during a drive is exported as one
@@ -97,7 +100,8 @@ def test_executed_durations_are_positive_and_match_the_exports(run):
         traj, violation = check_trajectory_file(export / e["csv"])
         assert violation is None, (e["csv"], violation)
         assert traj.duration == pytest.approx(e["duration"], abs=1e-9)
-    motions = sum(s.duration_s for a in report.actions for s in a.steps if s.export_index is not None)
+    motions = sum(s.duration_s for a in report.actions for s in a.steps if s.export_index is not None
+                  and s.kind != "gripper")
     exported = sum(e["duration"] for e in events if "duration" in e)
     assert motions == pytest.approx(exported, abs=1e-6)
     assert report.ratio == pytest.approx(report.executed_total_s / report.planned_total_s)

@@ -68,6 +68,9 @@ def test_gripper_commands_and_run_order_follow_the_manifest(exported_run, bag):
     logged = [json.loads(m.data) for topic, _, m in messages if topic == EVENTS_TOPIC]
     assert [(e["index"], e["type"], e.get("label", "")) for e in logged] == \
         [(e["index"], e["type"], e.get("label", "")) for e in events]
+    together = ("concurrent_with", "offset_s")  # a sequencer driven by this topic sees what runs alongside
+    for got, want in zip(logged, events, strict=True):
+        assert {k: got[k] for k in together if k in got} == pytest.approx({k: want[k] for k in together if k in want})
     grips = [e for e in events if e["type"] == "gripper"]
     cmds = [m for topic, _, m in messages if topic == GRIPPER_TOPIC]
     assert len(cmds) == len(grips) > 0

@@ -121,7 +121,8 @@ def test_a_reordered_motion_is_named(exported_run, tmp_path, capsys):
 @pytest.mark.parametrize("which", ["grasp", "move"])
 def test_a_missing_gripper_event_is_named(exported_run, tmp_path, capsys, which):
     events = events_of(exported_run)
-    drop = next(i for i, e in enumerate(events) if e["type"] == "gripper" and e["action"] == which)
+    drop = next(i for i, e in enumerate(events) if e["type"] == "gripper" and e["action"] == which
+                and not e["label"].startswith("open for"))  # a grasp, or the release after it
     run = relist(exported_run, tmp_path / which, events[:drop] + events[drop + 1:])
     err = _problem(capsys, run)
     assert f"event {drop} (retreat" in err and "no gripper event between" in err
@@ -139,6 +140,22 @@ def test_holding_rules_name_a_missing_release_and_a_missing_grasp(exported_run, 
     err = _problem(capsys, relist(exported_run, tmp_path / "open", opened))
     first_transfer = next(i for i in range(grasp, len(events)) if events[i].get("kind") == "transfer")
     assert f"event {first_transfer} (transfer" in err and "with nothing grasped: a grasp event is missing" in err
+
+
+def test_a_grasp_wider_than_the_hand_is_open_is_named(exported_run, tmp_path, capsys):
+    """The opening before a grasp is an event of its own: without it the hand would close outwards
+    from the last release's width onto an object wider than that."""
+    events = events_of(exported_run)
+    opens = [i for i, e in enumerate(events) if e["type"] == "gripper" and e["label"].startswith("open for")]
+    late = next(i for i in opens if any(e.get("label", "").startswith("release") for e in events[:i]))
+    grasp = next(i for i in range(late, len(events)) if events[i].get("action") == "grasp")
+    narrow = next(e["width"] for e in reversed(events[:late]) if e.get("action") == "move")  # the release
+    assert events[grasp]["width"] > narrow + 0.005  # this export's grasp needs the opening
+    kept = [dict(e, width=narrow) if i == late else e for i, e in enumerate(events)]  # the hand stays as released
+    err = _problem(capsys, relist(exported_run, tmp_path / "no_open", kept))
+    assert f"event {grasp} (gripper grasp" in err and f"open {narrow:g} m since event {late}" in err
+    assert "a move that opens it is missing" in err
+    assert check_run(exported_run).problem is None
 
 
 def test_gripper_commands_outside_the_hand_are_named(exported_run, tmp_path, capsys):
@@ -181,12 +198,16 @@ def test_a_base_file_listed_as_an_arm_motion_is_named(exported_run, tmp_path):
     assert problem is not None and problem.event == b and "3 joints" in problem.message
 
 
+def _first_motion(manifest: dict) -> dict:
+    return next(e for e in manifest["events"] if e["type"] != "gripper")
+
+
 @pytest.mark.parametrize("mutate, message", [
     (lambda m: m.update(format="other/1"), "format 'other/1'"),
     (lambda m: m.update(events={}), "'events' must be a list"),
-    (lambda m: m["events"][0].update(type="teleport"), "type 'teleport'"),
-    (lambda m: m["events"][0].update(csv="../x.csv"), "inside the run folder"),
-    (lambda m: m["events"][0].update(index="0"), "'index' must be a whole number"),
+    (lambda m: _first_motion(m).update(type="teleport"), "type 'teleport'"),
+    (lambda m: _first_motion(m).update(csv="../x.csv"), "inside the run folder"),
+    (lambda m: _first_motion(m).update(index="0"), "'index' must be a whole number"),
 ])
 def test_malformed_manifests_are_one_error_line(exported_run, tmp_path, capsys, mutate, message):
     run = relist(exported_run, tmp_path / "bad", events_of(exported_run))
