@@ -158,6 +158,8 @@ def check_manifest(manifest: RunManifest) -> RunSummary:
         return RunSummary(manifest.run_dir, counts["arm"], counts["base"], counts["gripper"], seconds, problem,
                           float(program.now))
 
+    if not manifest.events:
+        return result(Problem(None, "the manifest lists no events: there is no program to run (export a run again)"))
     for pos, e in enumerate(manifest.events):
         if e.index != pos:
             return result(Problem(e.index, f"event at position {pos} has index {e.index}: events must be "

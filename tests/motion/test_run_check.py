@@ -217,6 +217,10 @@ def test_malformed_manifests_are_one_error_line(exported_run, tmp_path, capsys, 
     assert message in _problem(capsys, run)
 
 
+def test_an_empty_program_is_refused(exported_run, tmp_path, capsys):
+    assert "lists no events" in _problem(capsys, relist(exported_run, tmp_path / "empty", []))
+
+
 def test_not_an_export_folder(tmp_path, capsys):
     assert "no such export folder" in _problem(capsys, tmp_path / "nope")
     assert "manifest.json: missing" in _problem(capsys, tmp_path)
