@@ -93,7 +93,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.scenes < 1 or not 1 <= args.max_height <= args.objects:
         print("error: need --scenes >= 1 and 1 <= --max-height <= --objects", file=sys.stderr)
         return 2
-    rows = ceiling(args.objects, args.max_height, args.scenes, args.seed, args.method)
+    try:
+        rows = ceiling(args.objects, args.max_height, args.scenes, args.seed, args.method)
+    except ValueError as exc:  # TampInputError (an unknown method) or a height the catalogue lacks
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     print(f"n = {args.objects}, H = {args.max_height}, {args.scenes} sim scenes from seed {args.seed}, "
           f"method {args.method}, planned (paper time model)")
     print("| edges | support edges | stacks | planned [s] | standard [s] | reduction |")

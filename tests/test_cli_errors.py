@@ -91,6 +91,7 @@ CASES = [
     (TRAIN + ["--dim", "30"], "30 must be a multiple of 4"),
     (TRAIN + ["--pool-size", "4"], "--pool-size 4 is below --batch-scenes 16"),
     (TRAIN + ["--eval-settings", "15-4"], "--eval-settings '15-4': expected settings like 15x4,30x6"),
+    (TRAIN + ["--eval-settings", ""], "--eval-settings '': expected settings like 15x4,30x6"),
     (TRAIN + ["--eval-settings", "15x4,9x9"], "--eval-settings '9x9': need 1 <= H <= 8"),
     (TRAIN + ["--eval-settings", "3x4"], "--eval-settings '3x4': need 1 <= H <= 8 and H <= N"),
     # 7. scene files: not UTF-8 text; a sim layout whose slots are missing or not a slot per object

@@ -160,7 +160,7 @@ def read_result(path: Path) -> TaskResult:
     """One record file; an unreadable one is a TampInputError naming the file."""
     try:
         return TaskResult.from_dict(json.loads(path.read_text()))
-    except (OSError, ValueError, KeyError, TypeError) as exc:
+    except (OSError, ValueError, KeyError, TypeError, AttributeError) as exc:  # AttributeError: JSON not an object
         raise TampInputError(f"{path}: unreadable batch result ({exc}); delete it (a batch --resume then runs "
                              "that task again)") from None
 

@@ -126,5 +126,5 @@ def load_model(path: str | Path, option: str = "--time-model") -> CalibratedMode
     except TampInputError as exc:
         raise TampInputError(f"{option} {path}: {exc} (a fitted model's numbers are finite and >= 0; "
                              "fit it again with `tamp calibrate`)") from None
-    except (OSError, ValueError, KeyError, TypeError) as exc:
+    except (OSError, ValueError, KeyError, TypeError, AttributeError) as exc:  # AttributeError: a list for an object
         raise TampInputError(f"{option} {path}: not a {MODEL_FORMAT} file ({exc}); fit one with `tamp calibrate`") from None

@@ -99,7 +99,7 @@ def _run(args: argparse.Namespace) -> int:
 
     n_lo, n_hi = _pair(args.n_range, "--n-range")
     h_lo, h_hi = _pair(args.h_range, "--h-range")
-    eval_settings = _settings(args.eval_settings) if args.eval_settings else TrainConfig.eval_settings
+    eval_settings = _settings(args.eval_settings) if args.eval_settings is not None else TrainConfig.eval_settings
     if h_hi > 8 or n_lo < h_lo:
         raise TampInputError("--h-range reaches at most 8 and --n-range must start at or above the smallest height")
     fraction = chain_fraction_of(args)

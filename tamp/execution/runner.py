@@ -48,10 +48,20 @@ def check_sim_scene(scene: Scene, source: str = "scene") -> None:
 def check_export_dir(out_dir: str) -> None:
     """``--export DIR`` must be new, empty or an earlier export (it is then replaced whole: files of
     the old run's motions would lie beside the new manifest); anything else is refused before the run."""
-    root = Path(out_dir)
-    if root.is_dir() and any(root.iterdir()) and not (root / "manifest.json").is_file():
-        raise TampInputError(f"--export {out_dir}: exists and is not an export folder (no manifest.json); "
-                             "choose a new or empty folder")
+    import json
+
+    from tamp.motion.export import EXPORT_FORMAT
+
+    root = Path(out_dir).expanduser()
+    if not root.is_dir() or not any(root.iterdir()):
+        return
+    try:
+        ours = json.loads((root / "manifest.json").read_text()).get("format") == EXPORT_FORMAT
+    except (OSError, ValueError, AttributeError):
+        ours = False
+    if not ours:
+        raise TampInputError(f"--export {out_dir}: exists and is not an export folder (no {EXPORT_FORMAT} "
+                             "manifest.json); choose a new or empty folder")
 
 
 def plan_scene(scene: Scene, method: str, seed: int):
@@ -156,16 +166,35 @@ def _export(events, out_dir: str, scene: Scene, options: RunOptions) -> Path:
 
     from tamp.motion.export import export_motion
 
-    target = Path(out_dir)
+    target = Path(out_dir).expanduser().resolve()
     check_export_dir(out_dir)
+    meta = {"scene": scene.name, "method": options.method, "seed": options.seed}
     target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.partial-", dir=target.parent))
     try:
-        export_motion(events, tmp / "new", metadata={"scene": scene.name, "method": options.method,
-                                                    "seed": options.seed})
+        tmp = Path(tempfile.mkdtemp(prefix=f".{target.name}.partial-", dir=target.parent))
+    except OSError:  # the parent is not writable: replace the folder's contents in place
+        return _export_in_place(events, target, meta)
+    try:
+        export_motion(events, tmp / "new", metadata=meta)
         if target.exists():
-            os.replace(target, tmp / "old")
+            try:
+                os.replace(target, tmp / "old")
+            except OSError:  # a mount point, say: it cannot be moved, so its contents are replaced
+                return _export_in_place(events, target, meta)
         os.replace(tmp / "new", target)
     finally:
+        if not target.exists() and (tmp / "old").exists():  # interrupted between the two renames
+            os.replace(tmp / "old", target)
         shutil.rmtree(tmp, ignore_errors=True)
     return target / "manifest.json"
+
+
+def _export_in_place(events, target: Path, meta: dict) -> Path:
+    """The export written into ``target`` itself after its earlier export's files are removed."""
+    import shutil
+
+    from tamp.motion.export import export_motion
+
+    for p in target.iterdir() if target.exists() else ():
+        shutil.rmtree(p) if p.is_dir() and not p.is_symlink() else p.unlink()
+    return export_motion(events, target, metadata=meta)

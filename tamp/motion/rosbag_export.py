@@ -13,7 +13,8 @@ motion's stamp is when it starts, a gripper command's when the previous motion h
 - ``/tamp/gripper/command`` (``control_msgs/msg/GripperCommand``): position = half the opening
   width (one finger's travel, like panda_finger_joint1), max_effort = the grasp force (0 for a move).
 - ``/tamp/events`` (``std_msgs/msg/String``): the manifest entry of every event as JSON (index,
-  type, kind, label; a gripper command's action, width, speed, force and epsilon), so the
+  type, kind, label; ``concurrent_with`` / ``offset_s`` of a motion run alongside another; a
+  gripper command's action, width, speed, force and epsilon), so the
   run order and the Franka Hand's own parameters travel with the bag.
 
 A gripper command is given ``|width change| / speed`` seconds on the clock (from the open hand,

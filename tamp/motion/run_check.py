@@ -15,7 +15,7 @@ What "continuous program" means here, checked in event order and stopping at the
   between): it then starts ``"offset_s"`` (default 0) after event j starts, and not before the
   previous motion of its own group has ended; every other event starts when all before it ended;
 - gripper events sit between motions, within the Franka Hand's width and speed; a grasp closes
-  from an opening at least as wide as its width (the program starts with the hand open, as the
+  from an opening at least as wide as its width, within :data:`WIDTH_TOLERANCE` (the program starts with the hand open, as the
   simulated robot does; every move sets the opening, so a grasp after a narrow release needs a
   move that opens the hand first); the gripper
   holds an object from a grasp to the next release; a transfer moves only while holding, a
@@ -43,6 +43,7 @@ from tamp.motion.trajectory import DT
 from tamp.motion.trajectory_file import LoadedTrajectory, check_trajectory_file
 
 JOIN_TOLERANCE = 5e-5  # rad (or m): largest allowed jump from one motion's end to the next one's start
+WIDTH_TOLERANCE = 1e-4  # m a grasp may be wider than the opening before it (the fingers close from there onto the object)
 
 
 @dataclass(frozen=True)
@@ -171,7 +172,7 @@ def check_manifest(manifest: RunManifest) -> RunSummary:
                 if holding is not None:
                     return result(Problem(e.index, f"{_describe(e)}: the gripper still holds the object grasped "
                                                    f"at event {holding}: a release is missing"))
-                if e.event.width > opening + e.event.epsilon_outer:
+                if e.event.width > opening + WIDTH_TOLERANCE:
                     since = "at the start" if opened_at is None else f"since event {opened_at}"
                     return result(Problem(e.index, f"{_describe(e)}: width {e.event.width:g} m, but the hand is "
                                                    f"open {opening:g} m {since}: a move that opens it is missing"))

@@ -14,7 +14,8 @@ import numpy as np
 from robots.kinematics import shoulder_distance, wrap_angle
 
 REACH = 0.8  # m from the arm's mount to a point on the table within which a pick or place is tried without driving
-LIMIT_MARGIN = 0.01  # rad: grasp configurations keep this far inside the joint limits
+LIMIT_MARGIN = 0.01  # rad: grasp configurations keep this far inside the joint limits (every IK solution keeps
+# tamp.motion.world_kinematics.IK_LIMIT_MARGIN; a grasp more, as physics can push it further)
 LIFT = 0.10  # m: straight up after grasping and above a place pose before descending
 
 

@@ -69,6 +69,9 @@ def test_bad_input_is_one_error_line_before_any_work(tmp_path, cli):
     ]
     (tmp_path / "torn" / "tasks").mkdir(parents=True)
     (tmp_path / "torn" / "tasks" / "a__standard.json").write_text('{"id": "a__standard", "status": "ok", "rep')
+    cases.append((["batch", "summary", str(tmp_path / "listed")], "b__standard.json: unreadable"))
+    (tmp_path / "listed" / "tasks").mkdir(parents=True)
+    (tmp_path / "listed" / "tasks" / "b__standard.json").write_text("[]")  # JSON, but not a record
     for argv, text in cases:
         code, _, err = cli(argv)
         assert code == 2 and err.startswith("error:") and text in err and len(err.strip().splitlines()) == 1, (argv, err)

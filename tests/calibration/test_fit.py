@@ -94,6 +94,7 @@ def test_model_file_round_trips_and_replaces_scene_constants(tmp_path):
     (lambda d: d["paper"].update(inv_v1=-0.5), "paper.inv_v1: must be >= 0"),
     (lambda d: d["rich"]["stack"]["coef"].__setitem__(0, -1.0), "rich.stack.coef[0]: must be >= 0"),
     (lambda d: d["rich"]["place"]["coef"].__setitem__(0, "1"), "rich.place.coef[0]: expected a number"),
+    (lambda d: d.update(rich=[]), "not a tamp-time-model/1 file"),
 ])
 def test_a_hand_edited_model_with_a_number_no_fit_gives_is_refused(tmp_path, edit, needle):
     import json

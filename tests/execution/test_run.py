@@ -202,6 +202,33 @@ def test_an_export_into_an_earlier_export_replaces_it_whole_and_other_folders_ar
     other = tmp_path / "mine"
     other.mkdir()
     (other / "keep.txt").write_text("mine")
+    (other / "manifest.json").write_text('{"format": "someone-elses/1"}')  # a manifest, but not an export's
     code, _, err = cli(["run", str(scene), "--export", str(other), "--quiet"])
     assert code == 2 and "is not an export folder" in err and err.count("\n") == 1
-    assert [p.name for p in other.iterdir()] == ["keep.txt"]
+    assert sorted(p.name for p in other.iterdir()) == ["keep.txt", "manifest.json"]
+
+
+def test_an_export_folder_that_cannot_be_moved_is_replaced_in_place(run, tmp_path, cli, monkeypatch):
+    """A mount point (or a folder whose parent is read-only) cannot be renamed: its contents are replaced."""
+    import os
+    import shutil
+
+    from scenes.layout_sim import scene_from_categories
+    from tamp.motion.run_check import check_run
+    from tamp.scene import save_scene
+
+    _, _, export = run
+    out = tmp_path / "mounted"
+    shutil.copytree(export, out)
+    real = os.replace
+
+    def no_move(src, dst):
+        if os.path.abspath(src) == str(out.resolve()):
+            raise OSError(16, "Device or resource busy")
+        return real(src, dst)
+
+    monkeypatch.setattr(os, "replace", no_move)
+    scene = save_scene(scene_from_categories(["towel"], 0, "one_towel"), tmp_path / "one.json")
+    assert cli(["run", str(scene), "--export", str(out), "--quiet"])[0] == 0
+    listed = {e.get("csv") for e in json.loads((out / "manifest.json").read_text())["events"]} - {None}
+    assert {p.name for p in out.glob("*.csv")} == listed and check_run(out).problem is None

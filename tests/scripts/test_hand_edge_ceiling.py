@@ -43,3 +43,6 @@ def test_more_edges_never_plan_slower_and_the_cli_writes_its_rows(load_script, t
     assert all(0.0 < r["reduction"] < 1.0 and r["scenes"] == 3 for r in rows.values())
     assert "| hand |" in capsys.readouterr().out
     assert mod.main(["--objects", "3", "--max-height", "5", "--scenes", "1"]) == 2
+    assert mod.main(["--objects", "12", "--max-height", "9", "--scenes", "1"]) == 2  # beyond the catalogue
+    assert mod.main(["--objects", "6", "--max-height", "3", "--scenes", "1", "--method", "bogus"]) == 2
+    assert capsys.readouterr().err.count("error:") == 3
