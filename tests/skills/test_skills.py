@@ -563,3 +563,25 @@ def test_a_lift_given_to_a_place_that_drives_first_runs_on_its_own_before_the_dr
         if world.grasp is not None:
             world.detach()
         world.restore(snap)
+
+
+def test_a_pick_opens_the_hand_to_its_grasps_width_first_unless_it_stands_there(far_world):
+    """The opening before the approach is a step of its own (timed and exported), left out only
+    where the hand already stands at the grasp's width."""
+    from tamp.skills.command import Open
+
+    world = far_world
+    mp = MotionPlanner(world)
+    snap = world.snapshot()
+    try:
+        world.set_robot(gripper=0.02)  # as a narrow release leaves it
+        cmd = pick(world, mp, "saucer_0")
+        assert isinstance(cmd, Command) and isinstance(cmd.steps[0], Open), cmd
+        assert cmd.steps[0].label.startswith("open for") and cmd.steps[0].width > 0.02
+        world.set_robot(gripper=cmd.steps[0].width)
+        again = pick(world, mp, "saucer_0")
+        assert isinstance(again, Command) and again.grasp.name == cmd.grasp.name
+        assert not any(isinstance(s, Open) for s in again.steps[:3])  # nothing to open: straight to the reach
+        assert [getattr(s, "label", "") for s in again.steps] == [getattr(s, "label", "") for s in cmd.steps[1:]]
+    finally:
+        world.restore(snap)
