@@ -119,8 +119,10 @@ def run_batch(tasks: Sequence[BatchTask], out_dir: str | Path, *, backend: str =
     check_manifest(out_dir, settings, resume)
     previous = load_results(out_dir) if resume else []
     check_same_scenes(tasks, previous, out_dir)
+    listed = [t.id for t in tasks]  # a resume with more methods or scenes adds its tasks to the batch's
+    listed += sorted({r.id for r in previous} - set(listed))
     write_json_atomic(Path(out_dir) / "batch.json", {"format": MANIFEST_FORMAT, "settings": settings.to_dict(),
-                                                     "tasks": [t.id for t in tasks]})
+                                                     "tasks": listed})
     done_ids = {r.id for r in previous if not (retry_failed and r.status != "ok")}
     todo = [t for t in tasks if t.id not in done_ids]
     n_workers = cap_workers(workers, len(todo))

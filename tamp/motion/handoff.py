@@ -101,11 +101,13 @@ def load_events(run_dir: str | Path, speed_scale: float = 1.0, accel_scale: floa
             else:
                 partner = None
         program.run(e.index, e.group, start, timed.duration)
-        events.append(MotionSegment(e.kind, timed, lim, speed_scale, e.label, accel if scaled else None,
-                                    partner, offset))
+        # the scale against the robot's limits: an export of an export compounds (0.5 of 0.5 is 0.25)
+        events.append(MotionSegment(e.kind, timed, lim, e.speed_scale * speed_scale, e.label,
+                                    accel if scaled else None, partner, offset))
     meta = dict(manifest.metadata)
     meta["exported_from"] = str(manifest.run_dir)
-    meta.update(speed_scale=speed_scale, accel_scale=accel)
+    before = meta.get("speed_scale", 1.0)
+    meta.update(speed_scale=(before if isinstance(before, (int, float)) else 1.0) * speed_scale, accel_scale=accel)
     return events, meta, summary.motion_seconds
 
 

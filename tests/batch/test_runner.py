@@ -100,8 +100,10 @@ def test_a_resume_whose_scene_file_changed_under_a_finished_task_is_refused(one_
     for r in base.values():  # the finished batch, copied
         save_result(out, r)
     (out / "batch.json").write_text(json.dumps({"format": MANIFEST_FORMAT, "settings": RunSettings().to_dict()}))
-    same = run_batch(tasks, out, workers=1, resume=True, progress=False)
-    assert same.ran == 0 and same.skipped == len(tasks)  # the same scene: nothing to redo
+    same = run_batch(tasks[:1], out, workers=1, resume=True, progress=False)  # one method of the two
+    assert same.ran == 0 and same.skipped == 1  # the same scene: nothing to redo
+    listed = json.loads((out / "batch.json").read_text())["tasks"]
+    assert sorted(listed) == sorted(t.id for t in tasks)  # the batch still lists the task it did not name
     changed = copy.deepcopy(tasks[0].scene)
     changed["objects"][0]["position"][0] += 0.01
     moved = [BatchTask(t.key, t.scene_path, changed, t.method, t.seed, t.settings) for t in tasks]

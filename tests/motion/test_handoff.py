@@ -56,6 +56,18 @@ def test_quarter_speed_is_four_times_longer_and_passes_the_checker(exported_run,
         assert speed.max() <= 0.25 + 1e-9
 
 
+def test_an_export_of_an_export_records_the_compounded_scale(quarter, tmp_path, capsys):
+    eighth = tmp_path / "eighth"
+    assert tamp.cli.main(["export", str(quarter), "--speed-scale", "0.5", "--format", "json", "-o", str(eighth)]) == 0
+    capsys.readouterr()
+    manifest = json.loads((eighth / "manifest.json").read_text())
+    assert manifest["speed_scale"] == 0.125 and manifest["metadata"]["speed_scale"] == 0.125
+    assert all(e["speed_scale"] == 0.125 for e in motions(eighth))
+    slow = sum(e["duration"] for e in motions(eighth)) / sum(e["duration"] for e in motions(quarter))
+    assert 1.9 < slow < 2.2  # half the quarter speed again
+    assert cli(capsys, "check-trajectory", "--run", str(eighth))[0] == 0
+
+
 def cruise_runs(traj, vmax, min_samples=200):
     """(first, last) sample of each stretch of at least 0.2 s spent at the velocity limit."""
     at_limit = np.max(np.abs(traj.dq) / vmax, axis=1) > 0.999
