@@ -167,7 +167,7 @@ def _export(events, out_dir: str, scene: Scene, options: RunOptions) -> Path:
     from tamp.motion.export import export_motion
 
     target = Path(out_dir).expanduser().resolve()
-    check_export_dir(out_dir)
+    check_export_dir(out_dir)  # again: the folder may have been filled during the run
     meta = {"scene": scene.name, "method": options.method, "seed": options.seed}
     target.parent.mkdir(parents=True, exist_ok=True)
     try:
@@ -179,7 +179,8 @@ def _export(events, out_dir: str, scene: Scene, options: RunOptions) -> Path:
         if target.exists():
             try:
                 os.replace(target, tmp / "old")
-            except OSError:  # a mount point, say: it cannot be moved, so its contents are replaced
+            except OSError:  # a mount point, say: it cannot be moved, so its contents are replaced (written
+                # again there: its files cannot be moved across file systems either)
                 return _export_in_place(events, target, meta)
         os.replace(tmp / "new", target)
     finally:
