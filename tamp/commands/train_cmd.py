@@ -79,7 +79,12 @@ def _pair(text: str, name: str) -> tuple[int, int]:
 
 
 def _settings(text: str) -> tuple[tuple[int, int], ...]:
-    """--eval-settings: ``NxH[,NxH...]`` with 1 <= H <= 8 and H <= N <= 10000 (the generator's own bounds)."""
+    """--eval-settings: ``NxH[,NxH...]`` within the generator's own bounds (the catalogue's chain
+    heights, ``tamp scene generate``'s object count)."""
+    from tamp.catalogue import max_catalogue_height
+    from tamp.commands.scene_cmd import MAX_OBJECTS
+
+    top = max_catalogue_height()
     out = []
     for item in text.split(","):
         try:
@@ -87,8 +92,8 @@ def _settings(text: str) -> tuple[tuple[int, int], ...]:
         except ValueError:
             raise TampInputError(f"--eval-settings {text!r}: expected settings like 15x4,30x6 "
                                  "(objects x maximum height)") from None
-        if not 1 <= h <= 8 or not h <= n <= 10_000:
-            raise TampInputError(f"--eval-settings {item.strip()!r}: need 1 <= H <= 8 and H <= N <= 10000")
+        if not 1 <= h <= top or not h <= n <= MAX_OBJECTS:
+            raise TampInputError(f"--eval-settings {item.strip()!r}: need 1 <= H <= {top} and H <= N <= {MAX_OBJECTS}")
         out.append((n, h))
     return tuple(out)
 
